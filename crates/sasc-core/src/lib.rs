@@ -1,0 +1,26 @@
+//! sasc-core: safety-aware shared control of a lunar lander, in pure Rust.
+//!
+//! Rooms (see the repository README, "Architecture"):
+//! - [`scene`]: the plain types every room shares (state, action, circles, the
+//!   safety context the autonomy sees);
+//! - [`layout`], [`lander`], [`env`], [`batch`]: the rapier2d world and episodes;
+//! - [`koopman`], [`cost`], [`sac`], [`allocator`], [`shared`]: the safety autonomy;
+//! - [`mlp`]: inference of behaviour-cloned policies exported from torch;
+//! - [`error`]: the one error enum.
+
+pub mod allocator;
+pub mod batch;
+pub mod cost;
+pub mod env;
+pub mod error;
+pub mod koopman;
+pub mod lander;
+pub mod layout;
+pub mod mlp;
+pub mod rng;
+pub mod sac;
+pub mod scene;
+pub mod shared;
+
+pub use error::{Result, SascError};
+pub use scene::{Action, Circle, SafetyContext, State, ACTION_DIM, STATE_DIM};

@@ -1,0 +1,52 @@
+//! The one map from `SascError` to Python exceptions.
+//!
+//! The exception classes are defined in Python (`sasc/errors.py`) so that the
+//! argument errors can be both `SascError` and `ValueError` (multiple bases);
+//! this file looks them up by name when an error crosses the boundary.
+
+use pyo3::exceptions::PyRuntimeError;
+use pyo3::prelude::*;
+use sasc_core::SascError as CoreError;
+
+fn class_name(err: &CoreError) -> &'static str {
+    match err {
+        CoreError::InvalidArgument { .. } => "InvalidArgumentError",
+        CoreError::InvalidLayout(_) => "LayoutError",
+        CoreError::Fit(_) => "FitError",
+        CoreError::Format(_) => "ModelFormatError",
+        CoreError::State(_) => "StateError",
+    }
+}
+
+/// Converts a core error into the matching `sasc.errors` exception.
+pub fn to_py(err: CoreError) -> PyErr {
+    let msg = err.to_string();
+    Python::attach(|py| {
+        match py
+            .import("sasc.errors")
+            .and_then(|m| m.getattr(class_name(&err)))
+        {
+            Ok(cls) => match cls.call1((msg.clone(),)) {
+                Ok(inst) => PyErr::from_value(inst),
+                Err(e) => e,
+            },
+            // Only if the Python package is broken: still a clear message.
+            Err(_) => PyRuntimeError::new_err(msg),
+        }
+    })
+}
+
+/// `?`-friendly conversion: `core_call().py()?`.
+pub trait IntoPyResult<T> {
+    fn py(self) -> PyResult<T>;
+}
+
+impl<T> IntoPyResult<T> for sasc_core::Result<T> {
+    fn py(self) -> PyResult<T> {
+        self.map_err(to_py)
+    }
+}
+
+pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+    Ok(())
+}

@@ -1,0 +1,22 @@
+//! The `sasc._sasc` extension module. This file only registers; each wrapped
+//! core type lives in the file named after its core room.
+
+use pyo3::prelude::*;
+
+mod control;
+mod env;
+mod error;
+mod koopman;
+mod layout;
+mod mlp;
+
+#[pymodule]
+fn _sasc(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    error::register(m)?;
+    layout::register(m)?;
+    env::register(m)?;
+    koopman::register(m)?;
+    control::register(m)?;
+    mlp::register(m)?;
+    Ok(())
+}

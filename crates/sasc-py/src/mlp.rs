@@ -1,0 +1,7 @@
+//! (placeholder until this binding is written)
+
+use pyo3::prelude::*;
+
+pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+    Ok(())
+}

@@ -1,0 +1,25 @@
+"""sasc: safety-aware shared control of dynamic systems, and imitation learning
+from the demonstrations it makes possible (Broad, Murphey, Argall)."""
+
+from __future__ import annotations
+
+from sasc.errors import (
+    FitError,
+    InvalidArgumentError,
+    LayoutError,
+    ModelFormatError,
+    SascError,
+    StateError,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "FitError",
+    "InvalidArgumentError",
+    "LayoutError",
+    "ModelFormatError",
+    "SascError",
+    "StateError",
+    "__version__",
+]
