@@ -1,0 +1,659 @@
+"""The run directory of a study (CONTRACTS.md, "Study storage").
+
+Layout of one run directory::
+
+    config.json                  the study configuration (protocol + trial function)
+    trials.csv                   one row per finished trial, columns TRIAL_COLUMNS
+    trajectories/<trial_id>.npz  t, states, u_h, u_a, u, mode, obstacles
+    operators/<pNN>.json         operator learning state after its last stored trial
+
+Crash safety: every file is written to a temp file in the same directory, fsynced
+and moved into place with ``os.replace``. A trial row is appended to ``trials.csv``
+with one ``write`` call followed by ``fsync``; a torn last line (no newline) is
+ignored by readers and cut off by :func:`repair_run`. A trial is *done* only once its
+row is in ``trials.csv`` and its trajectory file exists. Per trial the order of
+writes is trajectory, operator state, row. Because the operator file is written
+before the row, it keeps the state after the newest trial *and* the state before it
+(``previous``), so a kill between the two writes still resumes exactly.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import os
+import tempfile
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import numpy as np
+
+from sasc.errors import InvalidArgumentError, SascError
+from sasc.study.protocol import participant_key
+
+#: Columns of ``trials.csv`` in order.
+TRIAL_COLUMNS: tuple[str, ...] = (
+    "trial_id",
+    "participant",
+    "group",
+    "env",
+    "paradigm",
+    "block",
+    "trial",
+    "position",
+    "seed",
+    "outcome",
+    "success",
+    "path_length",
+    "trial_time",
+    "final_speed",
+    "final_heading_deg",
+    "min_clearance",
+    "frac_accepted",
+    "frac_blocked",
+    "frac_replaced",
+    "n_steps",
+)
+#: Columns that come from the :class:`~sasc.study.protocol.TrialSpec`.
+SPEC_COLUMNS: tuple[str, ...] = TRIAL_COLUMNS[:9]
+#: Columns a trial function must return in its record.
+RECORD_COLUMNS: tuple[str, ...] = TRIAL_COLUMNS[9:]
+
+_INT_COLUMNS = frozenset(
+    {"participant", "block", "trial", "position", "seed", "success", "n_steps"}
+)
+_STR_COLUMNS = frozenset({"trial_id", "group", "env", "paradigm", "outcome"})
+_FLOAT_COLUMNS = frozenset(TRIAL_COLUMNS) - _INT_COLUMNS - _STR_COLUMNS
+
+#: Arrays of a trajectory file.
+TRAJECTORY_KEYS: tuple[str, ...] = ("t", "states", "u_h", "u_a", "u", "mode", "obstacles")
+#: Codes of the ``mode`` array (same as the Rust ``Mode``).
+MODE_ACCEPTED, MODE_BLOCKED, MODE_REPLACED = 0, 1, 2
+
+CONFIG_FILE = "config.json"
+TRIALS_FILE = "trials.csv"
+TRAJ_DIR = "trajectories"
+OPERATORS_DIR = "operators"
+#: Keys of ``config.json`` that describe the machine, not the study (not compared on resume).
+CONFIG_METADATA_KEYS = frozenset({"created_with"})
+
+
+class ConfigMismatchError(SascError, ValueError):
+    """A run directory holds a study with a different configuration."""
+
+
+class StorageError(SascError, RuntimeError):
+    """A run directory is inconsistent (e.g. a trial stored out of sequence)."""
+
+
+# ----------------------------------------------------------------------------- atomic writes
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (temp file in the same dir, fsync, replace).
+
+    Args:
+        path: destination file.
+        data: the file's full content.
+    """
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    _fsync_dir(path.parent)
+
+
+def _fsync_dir(directory: Path) -> None:
+    # Makes the rename itself durable; not supported on every platform.
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def atomic_write_json(path: str | os.PathLike, obj) -> None:
+    """Write ``obj`` as pretty JSON to ``path`` atomically."""
+    text = json.dumps(obj, indent=2, sort_keys=True, allow_nan=True) + "\n"
+    atomic_write_bytes(path, text.encode())
+
+
+def atomic_save_npz(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> None:
+    """Save arrays to an ``.npz`` file atomically (compressed)."""
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+# ----------------------------------------------------------------------------- config
+
+
+def _canonical(obj):
+    # JSON round trip so tuples/lists and int/float spellings compare as stored.
+    return json.loads(json.dumps(obj, sort_keys=True))
+
+
+def init_run(run_dir: str | os.PathLike, config: dict) -> Path:
+    """Create a run directory, or check that an existing one holds the same study.
+
+    Args:
+        run_dir: directory of the run (created if missing).
+        config: the study configuration (JSON-able dict).
+
+    Returns:
+        The run directory as a ``Path``.
+
+    Raises:
+        ConfigMismatchError: if ``run_dir/config.json`` exists with a different study.
+    """
+    run_dir = Path(run_dir)
+    if not isinstance(config, dict):
+        raise InvalidArgumentError(f"config must be a dict, got {type(config).__name__}")
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / TRAJ_DIR).mkdir(exist_ok=True)
+    (run_dir / OPERATORS_DIR).mkdir(exist_ok=True)
+    path = run_dir / CONFIG_FILE
+    new = _canonical(config)
+    if path.exists():
+        old = load_config(run_dir)
+        a = {k: v for k, v in old.items() if k not in CONFIG_METADATA_KEYS}
+        b = {k: v for k, v in new.items() if k not in CONFIG_METADATA_KEYS}
+        if a != b:
+            keys = sorted(k for k in set(a) | set(b) if a.get(k) != b.get(k))
+            diffs = "; ".join(f"{k}: stored {a.get(k)!r}, requested {b.get(k)!r}" for k in keys)
+            raise ConfigMismatchError(
+                f"{run_dir} already holds a study with a different configuration ({diffs}). "
+                "Resume it with the same settings, or choose another output directory."
+            )
+        return run_dir
+    atomic_write_json(path, new)
+    return run_dir
+
+
+def load_config(run_dir: str | os.PathLike) -> dict:
+    """Read ``run_dir/config.json``.
+
+    Raises:
+        FileNotFoundError: if the directory is not a run directory.
+    """
+    path = Path(run_dir) / CONFIG_FILE
+    if not path.exists():
+        raise FileNotFoundError(f"{run_dir} is not a study run directory (no {CONFIG_FILE})")
+    return json.loads(path.read_text())
+
+
+# ----------------------------------------------------------------------------- rows
+
+
+def _format_value(column: str, value) -> str:
+    if column in _STR_COLUMNS:
+        s = str(value)
+        if any(c in s for c in ',\n\r"'):
+            raise InvalidArgumentError(
+                f'column {column!r}: value {s!r} must not contain , " or newlines'
+            )
+        return s
+    if column in _INT_COLUMNS:
+        if isinstance(value, (bool, np.bool_)):
+            return str(int(value))
+        if isinstance(value, (float, np.floating)) and not float(value).is_integer():
+            raise InvalidArgumentError(f"column {column!r} must be an integer, got {value!r}")
+        return str(int(value))
+    v = float(value)
+    return repr(v)  # repr round-trips exactly: same run, same bytes
+
+
+def _parse_value(column: str, text: str):
+    if column in _STR_COLUMNS:
+        return text
+    if column in _INT_COLUMNS:
+        return int(text)
+    return float(text)
+
+
+def format_row(row: dict) -> str:
+    """One ``trials.csv`` line (with newline) for ``row``; checks the columns.
+
+    Raises:
+        InvalidArgumentError: if a column is missing or unknown, or a value is invalid.
+    """
+    missing = [c for c in TRIAL_COLUMNS if c not in row]
+    extra = [c for c in row if c not in TRIAL_COLUMNS]
+    if missing or extra:
+        raise InvalidArgumentError(
+            f"trial row: missing columns {missing}, unknown columns {extra}; "
+            f"expected exactly {list(TRIAL_COLUMNS)}"
+        )
+    return ",".join(_format_value(c, row[c]) for c in TRIAL_COLUMNS) + "\n"
+
+
+def _header() -> str:
+    return ",".join(TRIAL_COLUMNS) + "\n"
+
+
+def _read_rows(path: Path) -> tuple[list[dict], int]:
+    """Complete rows of a trials file, and the byte length of the complete part."""
+    if not path.exists():
+        return [], 0
+    data = path.read_bytes()
+    end = data.rfind(b"\n") + 1  # a torn last line (no newline) is not a row
+    lines = data[:end].decode().splitlines()
+    if not lines:
+        return [], 0
+    header = lines[0].split(",")
+    if tuple(header) != TRIAL_COLUMNS:
+        raise StorageError(f"{path}: unexpected header {header}; expected {list(TRIAL_COLUMNS)}")
+    rows = []
+    for n, line in enumerate(lines[1:], start=2):
+        fields = line.split(",")
+        if len(fields) != len(TRIAL_COLUMNS):
+            raise StorageError(f"{path}:{n}: {len(fields)} fields, expected {len(TRIAL_COLUMNS)}")
+        rows.append({c: _parse_value(c, f) for c, f in zip(TRIAL_COLUMNS, fields, strict=True)})
+    return rows, end
+
+
+def _write_rows(path: Path, rows: list[dict]) -> None:
+    atomic_write_bytes(path, (_header() + "".join(format_row(r) for r in rows)).encode())
+
+
+def append_row(run_dir: str | os.PathLike, row: dict) -> None:
+    """Append one row to ``trials.csv`` with a single write + fsync.
+
+    Args:
+        run_dir: the run directory.
+        row: a dict with exactly the keys of :data:`TRIAL_COLUMNS`.
+    """
+    path = Path(run_dir) / TRIALS_FILE
+    line = format_row(row).encode()
+    if not path.exists():
+        atomic_write_bytes(path, _header().encode())
+    with open(path, "ab") as f:
+        f.write(line)
+        f.flush()
+        os.fsync(f.fileno())
+
+
+def load_trials(run_dir: str | os.PathLike) -> list[dict]:
+    """Rows of ``trials.csv`` whose trajectory file exists, as dicts of typed values.
+
+    Args:
+        run_dir: the run directory.
+
+    Returns:
+        One dict per done trial (keys :data:`TRIAL_COLUMNS`), in file order.
+    """
+    run_dir = Path(run_dir)
+    rows, _ = _read_rows(run_dir / TRIALS_FILE)
+    return [r for r in rows if trajectory_path(run_dir, r["trial_id"]).exists()]
+
+
+def repair_run(run_dir: str | os.PathLike) -> list[dict]:
+    """Make ``trials.csv`` hold exactly the done trials (for resume).
+
+    Cuts off a torn last line, drops rows without a trajectory file and duplicate
+    rows (first kept), then rewrites the file atomically if anything changed.
+
+    Returns:
+        The done rows (as :func:`load_trials`).
+    """
+    run_dir = Path(run_dir)
+    path = run_dir / TRIALS_FILE
+    if not path.exists():
+        return []
+    rows, end = _read_rows(path)
+    kept, seen = [], set()
+    for r in rows:
+        if r["trial_id"] in seen or not trajectory_path(run_dir, r["trial_id"]).exists():
+            continue
+        seen.add(r["trial_id"])
+        kept.append(r)
+    if len(kept) != len(rows) or end != path.stat().st_size:
+        _write_rows(path, kept)
+    return kept
+
+
+def rewrite_trials_sorted(run_dir: str | os.PathLike, order: list[str]) -> None:
+    """Rewrite ``trials.csv`` with rows in the order of ``order`` (trial ids).
+
+    Rows whose id is not in ``order`` go last in file order. Makes the file independent
+    of the order in which parallel workers finished.
+    """
+    run_dir = Path(run_dir)
+    rows = repair_run(run_dir)
+    rank = {tid: i for i, tid in enumerate(order)}
+    rows.sort(key=lambda r: rank.get(r["trial_id"], len(rank)))
+    _write_rows(run_dir / TRIALS_FILE, rows)
+
+
+# ----------------------------------------------------------------------------- trajectories
+
+
+def trajectory_path(run_dir: str | os.PathLike, trial_id: str) -> Path:
+    """Path of the trajectory file of ``trial_id``."""
+    return Path(run_dir) / TRAJ_DIR / f"{trial_id}.npz"
+
+
+def validate_trajectory(traj: dict) -> dict[str, np.ndarray]:
+    """Check a trajectory dict against the contract and return it as typed arrays.
+
+    Args:
+        traj: dict with ``t`` (T+1,), ``states`` (T+1, 6), ``u_h``/``u_a``/``u`` (T, 2),
+            ``mode`` (T,) in {0, 1, 2}, ``obstacles`` (T+1, K, 5) NaN-padded. Extra arrays
+            are kept.
+
+    Returns:
+        A new dict of numpy arrays (float64, ``mode`` int8).
+
+    Raises:
+        InvalidArgumentError: naming the array and the expected shape.
+    """
+    if not isinstance(traj, dict):
+        raise InvalidArgumentError(
+            f"trajectory must be a dict of arrays, got {type(traj).__name__}"
+        )
+    missing = [k for k in TRAJECTORY_KEYS if k not in traj]
+    if missing:
+        raise InvalidArgumentError(f"trajectory: missing arrays {missing}")
+    out = {k: np.asarray(v) for k, v in traj.items()}
+    for k in TRAJECTORY_KEYS:
+        if k != "mode":
+            out[k] = np.asarray(out[k], dtype=np.float64)
+    t, states = out["t"], out["states"]
+    if t.ndim != 1 or t.shape[0] < 1:
+        raise InvalidArgumentError(f"trajectory['t'] must have shape (T+1,), got {t.shape}")
+    n = t.shape[0] - 1
+    expect = {"states": (n + 1, 6), "u_h": (n, 2), "u_a": (n, 2), "u": (n, 2)}
+    for k, shape in expect.items():
+        if out[k].shape != shape:
+            raise InvalidArgumentError(
+                f"trajectory[{k!r}] must have shape {shape}, got {out[k].shape}"
+            )
+    if not np.all(np.isfinite(states)) or not np.all(np.isfinite(t)):
+        raise InvalidArgumentError("trajectory: 't' and 'states' must be finite")
+    mode = out["mode"]
+    if mode.shape != (n,):
+        raise InvalidArgumentError(f"trajectory['mode'] must have shape ({n},), got {mode.shape}")
+    if n and (not np.all(np.isin(mode, (0, 1, 2)))):
+        raise InvalidArgumentError(
+            "trajectory['mode'] values must be 0 (accepted), 1 (blocked), 2 (replaced)"
+        )
+    out["mode"] = mode.astype(np.int8)
+    obs = out["obstacles"]
+    if obs.ndim != 3 or obs.shape[0] != n + 1 or obs.shape[2] != 5:
+        raise InvalidArgumentError(
+            f"trajectory['obstacles'] must have shape ({n + 1}, K, 5), got {obs.shape}"
+        )
+    return out
+
+
+def save_trajectory(run_dir: str | os.PathLike, trial_id: str, traj: dict) -> Path:
+    """Validate and store a trajectory atomically; returns its path."""
+    arrays = validate_trajectory(traj)
+    path = trajectory_path(run_dir, trial_id)
+    atomic_save_npz(path, arrays)
+    return path
+
+
+def load_trajectory(run_dir: str | os.PathLike, trial_id: str) -> dict[str, np.ndarray]:
+    """Load the trajectory of ``trial_id`` as a dict of arrays.
+
+    Raises:
+        FileNotFoundError: if the trial has no trajectory file.
+    """
+    path = trajectory_path(run_dir, trial_id)
+    if not path.exists():
+        raise FileNotFoundError(f"no trajectory for trial {trial_id!r} in {run_dir}")
+    with np.load(path) as z:
+        return {k: z[k] for k in z.files}
+
+
+def iter_trajectories(
+    run_dir: str | os.PathLike,
+    filter: Callable[[dict], bool] | None = None,  # noqa: A002 - the documented name
+    *,
+    outcome: str | None = None,
+    success: bool | None = None,
+    env: str | None = None,
+    paradigm: str | None = None,
+    participant: int | None = None,
+) -> Iterator[tuple[dict, dict[str, np.ndarray]]]:
+    """Iterate over stored trials as ``(row, trajectory)`` pairs, in file order.
+
+    Args:
+        run_dir: the run directory.
+        filter: optional predicate on the row dict (applied after the keyword filters).
+        outcome: keep trials with this outcome string (e.g. ``"success"``).
+        success: keep successful (True) or failed (False) trials.
+        env: keep trials of this environment key.
+        paradigm: keep trials of this paradigm (``"user"`` / ``"shared"``).
+        participant: keep trials of this participant index.
+
+    Yields:
+        ``(row, trajectory)`` with row as in :func:`load_trials`.
+    """
+    for row in load_trials(run_dir):
+        if outcome is not None and row["outcome"] != outcome:
+            continue
+        if success is not None and bool(row["success"]) != bool(success):
+            continue
+        if env is not None and row["env"] != env:
+            continue
+        if paradigm is not None and row["paradigm"] != paradigm:
+            continue
+        if participant is not None and row["participant"] != participant:
+            continue
+        if filter is not None and not filter(row):
+            continue
+        yield row, load_trajectory(run_dir, row["trial_id"])
+
+
+# ----------------------------------------------------------------------------- operators
+
+
+def operator_path(run_dir: str | os.PathLike, participant: int) -> Path:
+    """Path of the operator-state file of ``participant``."""
+    return Path(run_dir) / OPERATORS_DIR / f"{participant_key(participant)}.json"
+
+
+def save_operator_state(
+    run_dir: str | os.PathLike, participant: int, position: int, trial_id: str, state
+) -> None:
+    """Store the operator state after the trial at ``position`` (keeps the one before too)."""
+    path = operator_path(run_dir, participant)
+    previous = None
+    if path.exists():
+        old = json.loads(path.read_text())
+        if old["position"] == position - 1:
+            previous = {
+                "position": old["position"],
+                "trial_id": old["trial_id"],
+                "state": old["state"],
+            }
+        elif old["position"] == position and old.get("previous") is not None:
+            previous = old["previous"]  # rewriting the same trial (resume after a kill)
+    payload = {
+        "participant": participant,
+        "position": position,
+        "trial_id": trial_id,
+        "state": state,
+        "previous": previous,
+    }
+    atomic_write_json(path, payload)
+
+
+def load_operator_state(
+    run_dir: str | os.PathLike, participant: int, after_position: int | None = None
+):
+    """The operator state of ``participant`` after a stored trial.
+
+    Args:
+        run_dir: the run directory.
+        participant: participant index.
+        after_position: the sequence position whose post-trial state is wanted;
+            ``None`` means the newest stored.
+
+    Returns:
+        The JSON state, or ``None`` if the participant has no stored state
+        (or ``after_position`` is -1, i.e. before the first trial).
+
+    Raises:
+        StorageError: if the file holds neither the requested state nor the one before.
+    """
+    if after_position is not None and after_position < 0:
+        return None
+    path = operator_path(run_dir, participant)
+    if not path.exists():
+        if after_position is None:
+            return None
+        raise StorageError(f"{path} is missing but trial position {after_position} is stored")
+    data = json.loads(path.read_text())
+    if after_position is None or data["position"] == after_position:
+        return data["state"]
+    prev = data.get("previous")
+    if prev is not None and prev["position"] == after_position:
+        return prev["state"]
+    raise StorageError(
+        f"{path} holds the state after position {data['position']}, "
+        f"but the state after position {after_position} is needed to resume"
+    )
+
+
+# ----------------------------------------------------------------------------- metrics
+
+
+def _wrap_angle(theta: float) -> float:
+    return (theta + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def min_clearance_from_obstacles(states: np.ndarray, obstacles: np.ndarray) -> float:
+    """Smallest distance from the hull centre to an obstacle surface over a trajectory.
+
+    Args:
+        states: (T+1, 6) states.
+        obstacles: (T+1, K, 5) rows cx, cy, r, vx, vy, NaN-padded.
+
+    Returns:
+        The minimum of ``|p - c| - r`` over steps and obstacles; ``inf`` if there is no
+        obstacle. (The env's own ``clearance`` measures from the hull outline; pass it to
+        :func:`trial_metrics` when available.)
+    """
+    if obstacles.size == 0:
+        return math.inf
+    d = np.hypot(states[:, None, 0] - obstacles[:, :, 0], states[:, None, 1] - obstacles[:, :, 1])
+    gap = d - obstacles[:, :, 2]
+    gap = gap[np.isfinite(gap)]
+    return float(gap.min()) if gap.size else math.inf
+
+
+def trial_metrics(traj: dict, outcome: str, clearance=None) -> dict:
+    """The metric columns of ``trials.csv`` for one trajectory (computed one way only).
+
+    Args:
+        traj: the trajectory (see :func:`validate_trajectory`).
+        outcome: the trial's outcome string (``"success"`` counts as success).
+        clearance: optional per-step clearance (array, from env ``info["clearance"]``);
+            without it the clearance is computed from ``traj["obstacles"]``.
+
+    Returns:
+        A dict with exactly :data:`RECORD_COLUMNS`: ``outcome``, ``success`` (0/1),
+        ``path_length`` (sum of hull displacements, m), ``trial_time`` (s),
+        ``final_speed`` (|v| at the end, m/s), ``final_heading_deg`` (|theta| at the end,
+        wrapped to [0, 180] degrees), ``min_clearance`` (m, inf without obstacles),
+        ``frac_accepted``/``frac_blocked``/``frac_replaced`` (fractions of steps by
+        shared-control mode; 0 for a trial without steps) and ``n_steps``.
+    """
+    if not isinstance(outcome, str) or not outcome:
+        raise InvalidArgumentError(f"outcome must be a non-empty string, got {outcome!r}")
+    a = validate_trajectory(traj)
+    states, t, mode = a["states"], a["t"], a["mode"]
+    n = int(mode.shape[0])
+    if clearance is not None:
+        c = np.asarray(clearance, dtype=np.float64).ravel()
+        if c.size == 0 or np.any(np.isnan(c)):
+            raise InvalidArgumentError("clearance must be a non-empty array without NaN")
+        min_clear = float(c.min())
+    else:
+        min_clear = min_clearance_from_obstacles(states, a["obstacles"])
+    counts = np.bincount(mode.astype(np.int64), minlength=3) if n else np.zeros(3, dtype=np.int64)
+    return {
+        "outcome": outcome,
+        "success": int(outcome == "success"),
+        "path_length": float(np.sum(np.hypot(np.diff(states[:, 0]), np.diff(states[:, 1])))),
+        "trial_time": float(t[-1] - t[0]),
+        "final_speed": float(math.hypot(states[-1, 3], states[-1, 4])),
+        "final_heading_deg": abs(math.degrees(_wrap_angle(float(states[-1, 2])))),
+        "min_clearance": min_clear,
+        "frac_accepted": float(counts[0] / n) if n else 0.0,
+        "frac_blocked": float(counts[1] / n) if n else 0.0,
+        "frac_replaced": float(counts[2] / n) if n else 0.0,
+        "n_steps": n,
+    }
+
+
+def store_trial(run_dir: str | os.PathLike, row: dict, traj: dict, operator_state) -> None:
+    """Store one finished trial: trajectory, then operator state, then the row.
+
+    Args:
+        run_dir: the run directory.
+        row: the full ``trials.csv`` row (spec columns + record columns).
+        traj: the trajectory arrays.
+        operator_state: JSON-able operator learning state after this trial.
+    """
+    format_row(row)  # validate before touching any file
+    try:
+        json.dumps(operator_state)
+    except (TypeError, ValueError) as e:
+        raise InvalidArgumentError(
+            f"operator state of {row['trial_id']} is not JSON-able: {e}"
+        ) from e
+    save_trajectory(run_dir, row["trial_id"], traj)
+    save_operator_state(
+        run_dir, row["participant"], row["position"], row["trial_id"], operator_state
+    )
+    append_row(run_dir, row)
+
+
+__all__ = [
+    "CONFIG_FILE",
+    "ConfigMismatchError",
+    "RECORD_COLUMNS",
+    "SPEC_COLUMNS",
+    "StorageError",
+    "TRAJECTORY_KEYS",
+    "TRIAL_COLUMNS",
+    "append_row",
+    "atomic_save_npz",
+    "atomic_write_bytes",
+    "atomic_write_json",
+    "format_row",
+    "init_run",
+    "iter_trajectories",
+    "load_config",
+    "load_operator_state",
+    "load_trajectory",
+    "load_trials",
+    "min_clearance_from_obstacles",
+    "repair_run",
+    "rewrite_trials_sorted",
+    "save_operator_state",
+    "save_trajectory",
+    "store_trial",
+    "trajectory_path",
+    "trial_metrics",
+    "validate_trajectory",
+]
