@@ -1,0 +1,289 @@
+"""``write_report(run_dir)``: the study's results beside the paper's, as Markdown + PNGs."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from sasc.analysis import figures
+from sasc.analysis.paper import PAPER_ENV, paper_success_overall, paper_table1, paper_table2
+from sasc.analysis.stats import stars
+from sasc.analysis.tables import (
+    TABLE1_METRICS,
+    fig4,
+    mode_fractions,
+    outcome_counts,
+    table1,
+    table2,
+)
+from sasc.study.storage import atomic_write_bytes, load_config, load_trials
+
+NA = "n/a"
+ENV_NAMES = {"open": "Env 1 (open)", "moving": "Env 2 (moving)", "passage": "Env 3 (passage)"}
+
+
+def _pct(v) -> str:
+    return NA if v is None else f"{100 * v:.1f}%"
+
+
+def _p(test: dict) -> str:
+    if test["pvalue"] is None:
+        return f"{NA} ({test['note']})" if test.get("note") else NA
+    s = f"p = {test['pvalue']:.3g} {stars(test['pvalue'])}".rstrip()
+    return s + (f" ({test['note']})" if test.get("note") else "")
+
+
+def _ms(cell: dict) -> str:
+    if cell["mean"] is None:
+        return f"{NA} (no successful trials)"
+    sd = f"{cell['sd']:.1f}" if cell["sd"] is not None else NA
+    return f"{cell['mean']:.1f} ± {sd} (n={cell['n']})"
+
+
+def _paper_ms(v) -> str:
+    return NA if v is None else f"{v[0]:.1f} ± {v[1]:.1f}"
+
+
+def _table(header: list[str], rows: list[list[str]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def _section_fig4(data: dict, envs, png: str) -> str:
+    paper = paper_success_overall()
+    rows = []
+    for label, cell, pu, ps, pp in [
+        (
+            "All",
+            data["all"],
+            f"{100 * paper['user']:.1f}%",
+            f"{100 * paper['shared']:.1f}%",
+            f"p {paper['wilcoxon_p']}",
+        ),
+        *[
+            (ENV_NAMES.get(e, e), data["per_env"][e], "not given", "not given", "p < 0.005")
+            for e in envs
+        ],
+    ]:
+        rows.append(
+            [
+                label,
+                f"{_pct(cell['user'])} (n={cell['n_user']})",
+                pu,
+                f"{_pct(cell['shared'])} (n={cell['n_shared']})",
+                ps,
+                _p(cell["wilcoxon"]),
+                pp,
+            ]
+        )
+    t = _table(
+        [
+            "Environment",
+            "User (ours)",
+            "User (paper)",
+            "Shared (ours)",
+            "Shared (paper)",
+            "Wilcoxon (ours)",
+            "Paper",
+        ],
+        rows,
+    )
+    per_p = data["all"]
+    pp_rows = [
+        [
+            f"p{p:02d}",
+            _pct(per_p["user_by_participant"].get(p)),
+            _pct(per_p["shared_by_participant"].get(p)),
+        ]
+        for p in sorted(set(per_p["user_by_participant"]) | set(per_p["shared_by_participant"]))
+    ]
+    return (
+        "## Fig. 4: fraction of successful trials\n\n"
+        "Pooled fraction of trials; Wilcoxon signed-rank test (two-sided, paired over "
+        "participants' success rates, shared vs user).\n\n"
+        f"{t}\n\n![success bars]({png})\n\n"
+        "<details><summary>Per-participant success rates (all environments)</summary>\n\n"
+        f"{_table(['Participant', 'User', 'Shared'], pp_rows)}\n\n</details>\n"
+    )
+
+
+def _section_table1(data: dict, envs) -> str:
+    rows = []
+    for m, name in TABLE1_METRICS.items():
+        for par in ("user", "shared"):
+            row = [name if par == "user" else "", par.capitalize()]
+            for e in envs:
+                row.append(_ms(data[m][e][par]))
+                row.append(_paper_ms(paper_table1(m, e, par)))
+            rows.append(row)
+    header = ["Metric", "Control"]
+    for e in envs:
+        header += [f"{ENV_NAMES.get(e, e)} ours", "paper"]
+    return (
+        "## Table 1: trajectory metrics of successful trials\n\n"
+        "Mean ± sample sd (ddof=1) over successful trials.\n\n" + _table(header, rows) + "\n"
+    )
+
+
+def _section_table2(data: dict, envs) -> str:
+    rows = []
+    for e in [*envs, "all"]:
+        c = data[e]
+        paper = paper_table2(e) or {}
+        diff = NA if c["difference"] is None else f"{100 * c['difference']:+.1f} pts"
+        pf = paper.get("first")
+        ps = paper.get("second")
+        rows.append(
+            [
+                "All" if e == "all" else ENV_NAMES.get(e, e),
+                f"{_pct(c['first'])} (n={c['n_first']})",
+                NA if pf is None else f"{100 * pf:.0f}%",
+                f"{_pct(c['second'])} (n={c['n_second']})",
+                NA if ps is None else f"{100 * ps:.0f}%",
+                diff,
+                _p(c["mann_whitney"]),
+                f"p {paper['mann_whitney_p']}" if paper else NA,
+            ]
+        )
+    return (
+        "## Table 2: user-only success, user-only first (group A) vs second (group B)\n\n"
+        "Mean over participants of their user-only success rate; two-sided Mann-Whitney U "
+        "over those rates.\n\n"
+        + _table(
+            [
+                "Environment",
+                "First (ours)",
+                "First (paper)",
+                "Second (ours)",
+                "Second (paper)",
+                "Difference",
+                "Mann-Whitney (ours)",
+                "Paper",
+            ],
+            rows,
+        )
+        + "\n"
+    )
+
+
+def _section_modes(data: dict, envs) -> str:
+    rows = [
+        [ENV_NAMES.get(e, e), str(data[e]["n"])]
+        + [_pct(data[e][k]) for k in ("accepted", "blocked", "replaced")]
+        for e in envs
+    ]
+    return (
+        "## Shared control: how the allocator treated the operator's input\n\n"
+        "Mean over shared trials of the fraction of steps (not reported in the paper).\n\n"
+        + _table(["Environment", "Shared trials", "Accepted", "Blocked", "Replaced"], rows)
+        + "\n"
+    )
+
+
+# --- Imitation learning hook -------------------------------------------------------------
+# The IL room writes run_dir/il/summary.json as
+#   {"per_env": {env: {"pi_il": {metric: value}, "pi_il_sc": {metric: value}}}}
+# plus any PNGs in run_dir/il/. The report includes them verbatim when present.
+def _section_il(run_dir: Path, report_dir: Path) -> str:
+    il_dir = run_dir / "il"
+    summary = il_dir / "summary.json"
+    if not summary.exists():
+        return ""
+    data = json.loads(summary.read_text())
+    per_env = data.get("per_env", {})
+    metrics = sorted({m for v in per_env.values() for pol in v.values() for m in pol})
+    rows = []
+    for env, pols in per_env.items():
+        for pol in ("pi_il", "pi_il_sc"):
+            vals = pols.get(pol, {})
+            rows.append([ENV_NAMES.get(env, env), pol] + [_fmt_il(vals.get(m)) for m in metrics])
+    text = "## Imitation learning\n\n"
+    text += (
+        "From `il/summary.json` (pi_il: learned policy alone; pi_il_sc: with shared control).\n\n"
+    )
+    text += _table(["Environment", "Policy", *metrics], rows) + "\n"
+    for png in sorted(il_dir.glob("*.png")):
+        rel = Path("..") / "il" / png.name
+        text += f"\n![{png.stem}]({rel.as_posix()})\n"
+    return text
+
+
+def _fmt_il(v) -> str:
+    if v is None:
+        return NA
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return str(v)
+
+
+def write_report(run_dir: str | Path) -> Path:
+    """Build ``run_dir/report/report.md`` and its PNG figures from stored results.
+
+    Args:
+        run_dir: a study run directory.
+
+    Returns:
+        Path of ``report.md``.
+    """
+    run_dir = Path(run_dir)
+    config = load_config(run_dir)
+    envs = tuple(config["envs"])
+    rows = load_trials(run_dir)
+    out = run_dir / "report"
+    out.mkdir(exist_ok=True)
+    expected = config["n_participants"] * len(envs) * 2 * config["trials_per_cell"]
+
+    parts = [
+        "# sasc study report\n",
+        f"Run directory: `{run_dir}`. Trials stored: {len(rows)} of {expected}"
+        + (" (incomplete run: figures use the stored trials)" if len(rows) < expected else "")
+        + ".\n",
+        "Configuration: "
+        + ", ".join(
+            f"{k} = `{config[k]}`"
+            for k in ("n_participants", "trials_per_cell", "envs", "seed", "trial_fn")
+            if k in config
+        )
+        + ". Environments map to the paper's as "
+        + ", ".join(f"{e} = {PAPER_ENV.get(e, '?')}" for e in envs)
+        + ".\n",
+    ]
+    counts = outcome_counts(rows)
+    if counts:
+        outcomes = sorted({o for d in counts.values() for o in d})
+        parts.append(
+            "### Outcomes\n\n"
+            + _table(
+                ["Paradigm", *outcomes],
+                [
+                    [p, *[str(counts.get(p, {}).get(o, 0)) for o in outcomes]]
+                    for p in ("user", "shared")
+                ],
+            )
+            + "\n"
+        )
+    if not rows:
+        parts.append("No trials are stored yet; nothing to analyse.\n")
+    else:
+        f4 = fig4(rows, envs)
+        figures.success_bars(f4, envs, out / "success_rates.png")
+        parts.append(_section_fig4(f4, envs, "success_rates.png"))
+        parts.append(_section_table1(table1(rows, envs), envs))
+        parts.append(_section_table2(table2(rows, envs), envs))
+        parts.append(_section_modes(mode_fractions(rows, envs), envs))
+        traj = ["## Trajectories (paper Figs. 5-6 style)\n"]
+        for e in envs:
+            png = figures.trajectory_plot(run_dir, e, out / f"trajectories_{e}.png")
+            if png is not None:
+                traj.append(f"### {ENV_NAMES.get(e, e)}\n\n![trajectories {e}]({png.name})\n")
+        parts.append("\n".join(traj))
+    il = _section_il(run_dir, out)
+    if il:
+        parts.append(il)
+    path = out / "report.md"
+    atomic_write_bytes(path, "\n".join(parts).encode())
+    return path
+
+
+__all__ = ["write_report"]
