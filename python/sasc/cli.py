@@ -1,0 +1,169 @@
+"""The ``sasc`` command line.
+
+``sasc study run --out DIR`` runs (or resumes) the study and writes its report;
+``sasc study report DIR`` rebuilds the report from stored results.
+
+Other parts of sasc add subcommands through a ``register(subparsers)`` function in
+their own module, listed in :data:`PLUGINS` (e.g. ``sasc.imitation.cli`` adds
+``sasc il train`` / ``sasc il eval``). ``register`` receives the top-level
+``argparse`` subparsers object, adds its parser(s), and sets ``func`` (a callable
+taking the parsed ``args`` and returning an exit code) with ``set_defaults``. A module
+that cannot be imported is skipped, so a partial install still has a working CLI.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+
+#: Modules whose ``register(subparsers)`` adds subcommands when importable.
+PLUGINS: tuple[str, ...] = ("sasc.imitation.cli",)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {v}")
+    return v
+
+
+def _option(text: str):
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"expected KEY=VALUE, got {text!r}")
+    try:
+        return key, json.loads(value)
+    except json.JSONDecodeError:
+        return key, value  # a bare string
+
+
+def _cmd_study_run(args) -> int:
+    from sasc.analysis.report import write_report  # noqa: PLC0415 - lazy: fast --help
+    from sasc.study.protocol import ENVS  # noqa: PLC0415
+    from sasc.study.runner import (  # noqa: PLC0415
+        DEFAULT_TRIAL_FN,
+        TrialFunctionError,
+        run_study,
+        study_config,
+    )
+
+    from pathlib import Path  # noqa: PLC0415
+
+    given = [args.participants, args.trials, args.seed, args.envs, args.trial_fn, args.option]
+    if all(v is None for v in given) and (Path(args.out) / "config.json").exists():
+        config = None  # resume the stored study as it was configured
+    else:
+        config = study_config(
+            n_participants=20 if args.participants is None else args.participants,
+            trials_per_cell=10 if args.trials is None else args.trials,
+            envs=tuple(ENVS if args.envs is None else args.envs),
+            seed=0 if args.seed is None else args.seed,
+            trial_fn=DEFAULT_TRIAL_FN if args.trial_fn is None else args.trial_fn,
+            options=dict(args.option or []),
+        )
+    try:
+        result = run_study(
+            args.out,
+            config,
+            executor=args.executor,
+            workers=args.workers,
+            address=args.address,
+            progress=not args.no_progress,
+        )
+    except TrialFunctionError as e:
+        print(f"sasc study run: {e}", file=sys.stderr)
+        return 2
+    print(
+        f"{result.n_run} trials run, {result.n_skipped} already stored, "
+        f"{result.n_total} in the protocol."
+    )
+    print(f"report: {write_report(result.run_dir)}")
+    return 0
+
+
+def _cmd_study_report(args) -> int:
+    from sasc.analysis.report import write_report  # noqa: PLC0415
+
+    try:
+        print(f"report: {write_report(args.run_dir)}")
+    except FileNotFoundError as e:
+        print(f"sasc study report: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _add_study(subparsers) -> None:
+    from sasc.study.protocol import ENVS  # noqa: PLC0415
+    from sasc.study.runner import DEFAULT_TRIAL_FN  # noqa: PLC0415
+
+    study = subparsers.add_parser("study", help="run and analyse the paper's user study")
+    sub = study.add_subparsers(dest="study_command", metavar="{run,report}")
+    sub.required = True
+    run = sub.add_parser(
+        "run",
+        help="run (or resume) the study protocol into a run directory",
+        description="Run the protocol (default: the paper's 20 participants x 3 envs x "
+        "2 paradigms x 10 trials). Re-running with the same --out resumes; without "
+        "protocol options it resumes the stored configuration.",
+    )
+    run.add_argument("--out", required=True, help="run directory (created or resumed)")
+    run.add_argument("--participants", type=_positive_int, help="even number (default 20)")
+    run.add_argument("--trials", type=_positive_int, help="trials per env per paradigm (10)")
+    run.add_argument("--seed", type=int, help="study seed (0)")
+    run.add_argument("--envs", nargs="+", choices=ENVS, help="environments (all three)")
+    run.add_argument("--workers", type=_positive_int, default=None, help="local processes (cores)")
+    run.add_argument("--executor", choices=("local", "ray"), default="local")
+    run.add_argument("--address", default=None, help="Ray cluster address (--executor ray)")
+    run.add_argument("--trial-fn", help=f"module:attr of the trial function ({DEFAULT_TRIAL_FN})")
+    run.add_argument(
+        "--option",
+        type=_option,
+        action="append",
+        metavar="KEY=VALUE",
+        help="option for the trial function (VALUE parsed as JSON if it can be); repeatable",
+    )
+    run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    run.set_defaults(func=_cmd_study_run)
+    report = sub.add_parser("report", help="rebuild the report of a run directory")
+    report.add_argument("run_dir", help="run directory")
+    report.set_defaults(func=_cmd_study_report)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``sasc`` argument parser with every available subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="sasc", description="Safety-aware shared control: study, analysis, imitation."
+    )
+    from sasc import __version__  # noqa: PLC0415
+
+    parser.add_argument("--version", action="version", version=f"sasc {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    subparsers.required = True
+    _add_study(subparsers)
+    for name in PLUGINS:
+        try:
+            module = importlib.import_module(name)
+        except ImportError:
+            continue
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``sasc`` command; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except ValueError as e:  # bad input from sasc (InvalidArgumentError, ConfigMismatchError)
+        print(f"sasc: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
