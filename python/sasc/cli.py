@@ -43,6 +43,8 @@ def _option(text: str):
 
 
 def _cmd_study_run(args) -> int:
+    from pathlib import Path  # noqa: PLC0415
+
     from sasc.analysis.report import write_report  # noqa: PLC0415 - lazy: fast --help
     from sasc.study.protocol import ENVS  # noqa: PLC0415
     from sasc.study.runner import (  # noqa: PLC0415
@@ -51,8 +53,6 @@ def _cmd_study_run(args) -> int:
         run_study,
         study_config,
     )
-
-    from pathlib import Path  # noqa: PLC0415
 
     given = [args.participants, args.trials, args.seed, args.envs, args.trial_fn, args.option]
     if all(v is None for v in given) and (Path(args.out) / "config.json").exists():
