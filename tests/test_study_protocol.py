@@ -5,7 +5,6 @@ from __future__ import annotations
 import collections
 
 import pytest
-
 from sasc.study.protocol import ENVS, build_protocol, trial_id, trial_seed
 
 
@@ -38,7 +37,7 @@ def test_env_orders_counterbalanced_within_each_group():
             assert set(counts.values()) == {2}
     p20 = build_protocol()
     for g in ("A", "B"):
-        plans = sorted((pl for pl in p20.participants if pl.group == g), key=lambda q: q.participant)
+        plans = [pl for pl in p20.participants if pl.group == g]
         # First 9 participants of the group: 3 Latin squares, so 3 per env per position.
         for pos in range(3):
             counts = collections.Counter(pl.env_order[pos] for pl in plans[:9])

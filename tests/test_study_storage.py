@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-
 from sasc.study import storage as st
 from sasc.study.protocol import build_protocol
 
