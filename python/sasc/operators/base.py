@@ -1,0 +1,146 @@
+"""The operator interface: anything that flies the lander from what a person sees.
+
+A simulated participant, a person at a keyboard or gamepad, and a learnt policy all
+implement :class:`Operator`. An operator sees the lander's physical state and the
+task scene (obstacles, finish line, ground and world edges) — never the autonomy's
+internals (``u_a``, ``mode``): :func:`visible_info` strips an env ``info`` dict down to
+what is on the screen.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from sasc.errors import InvalidArgumentError
+
+#: Simulation step of the lander envs (Gymnasium's LunarLander runs at 50 FPS).
+DT = 0.02
+
+#: The info keys an operator may read: what a person sees on the screen.
+VISIBLE_KEYS = (
+    "time",
+    "obstacles",
+    "finish_x",
+    "safety_context",
+    "leg_contacts",
+    "outcome",
+    "layout",
+)
+
+
+@dataclass(frozen=True, slots=True)
+class Transition:
+    """One step an operator has flown, as it can perceive it.
+
+    Attributes:
+        state: Physical state before the step, ``(x, y, theta, vx, vy, omega)``.
+        action: The command the lander actually received (``u``; under shared control
+            this may differ from what the operator asked for).
+        next_state: Physical state after the step.
+        dt: Step length in seconds.
+        airborne: Whether the lander was free of ground contact during the step.
+    """
+
+    state: tuple[float, ...]
+    action: tuple[float, float]
+    next_state: tuple[float, ...]
+    dt: float = DT
+    airborne: bool = True
+
+
+@runtime_checkable
+class Operator(Protocol):
+    """What the trial loop needs from whoever holds the sticks."""
+
+    def reset(self, episode_info: dict[str, Any]) -> None:
+        """Start a trial; ``episode_info`` is the env's reset ``info`` (visible keys)."""
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        """Return the stick command ``[main, side]`` in ``[-1, 1]`` for this step."""
+
+    def observe(self, transition: Transition) -> None:
+        """Learn from one flown step (called after every env step)."""
+
+    def end_trial(self, outcome: str | None) -> None:
+        """Finish a trial with its outcome (``None`` when the time ran out)."""
+
+    def get_state(self) -> dict[str, Any]:
+        """Return the JSON-able learning state (what carries over between trials)."""
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore a learning state made by :meth:`get_state`."""
+
+
+def visible_info(info: dict[str, Any]) -> dict[str, Any]:
+    """Keep only what a person at the screen can see from an env ``info`` dict.
+
+    Args:
+        info: The env (or shared-control wrapper) info dict.
+
+    Returns:
+        A new dict with the keys in :data:`VISIBLE_KEYS` that ``info`` has.
+    """
+    return {k: info[k] for k in VISIBLE_KEYS if k in info}
+
+
+def engine_power(main: float, side: float) -> tuple[float, float]:
+    """The engine powers Gymnasium's continuous lander applies for a stick command.
+
+    Main fires only for ``main > 0``, at power ``(main + 1) / 2`` in ``[0.5, 1]``;
+    the side engines fire only for ``|side| > 0.5``, at power ``|side|`` in ``[0.5, 1]``.
+
+    Args:
+        main: Main stick in ``[-1, 1]``.
+        side: Side stick in ``[-1, 1]``.
+
+    Returns:
+        ``(main_power, signed_side_power)``.
+    """
+    if main > 0.0:
+        pm = (min(main, 1.0) + 1.0) * 0.5
+    else:
+        pm = 0.0
+    a = abs(side)
+    if a > 0.5:
+        ps = min(a, 1.0) if side > 0 else -min(a, 1.0)
+    else:
+        ps = 0.0
+    return pm, ps
+
+
+def check_action(action: Any, name: str = "action") -> np.ndarray:
+    """Validate a stick command and return it as a float64 array of shape (2,).
+
+    Args:
+        action: Anything array-like of two finite numbers in ``[-1, 1]``.
+        name: Argument name for the error message.
+
+    Returns:
+        The command as ``np.ndarray`` of shape ``(2,)``.
+
+    Raises:
+        InvalidArgumentError: On a wrong shape, non-finite or out-of-range value.
+    """
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape != (2,):
+        raise InvalidArgumentError(f"{name} must have shape (2,), got {a.shape}")
+    if not (math.isfinite(a[0]) and math.isfinite(a[1])):
+        raise InvalidArgumentError(f"{name} must be finite, got {a.tolist()}")
+    if abs(a[0]) > 1.0 or abs(a[1]) > 1.0:
+        raise InvalidArgumentError(f"{name} must lie in [-1, 1], got {a.tolist()}")
+    return a
+
+
+__all__ = [
+    "DT",
+    "VISIBLE_KEYS",
+    "Operator",
+    "Transition",
+    "check_action",
+    "engine_power",
+    "visible_info",
+]

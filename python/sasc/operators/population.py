@@ -1,0 +1,161 @@
+"""The study's participants: a seeded, heterogeneous population of simulated operators.
+
+Each trait is drawn from a distribution described by :class:`PopulationConfig`
+(documented in ``docs/operators.md``). Participant ``i`` of a population with seed ``s``
+depends only on ``(s, i)``, so ``make_population(20, s)[i] == make_participant(i, s)``.
+The defaults of the calibrated knobs come from :mod:`sasc.operators.calibration`,
+fitted only to the paper's user-only success rates.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+import numpy as np
+
+from sasc.errors import InvalidArgumentError
+from sasc.operators.simulated import OperatorParams
+
+
+@dataclass(frozen=True)
+class PopulationConfig:
+    """Distributions of the participants' traits.
+
+    Log-normal traits are given by their median and log-sd; uniform ones by a range.
+
+    Attributes:
+        overgain_median: Median of ``overgain - 1`` (naive attitude over-steering).
+        overgain_logsd: Log-sd of ``overgain - 1``.
+        lapse_median: Median naive lapse rate (1/s).
+        lapse_logsd: Log-sd of the lapse rate.
+        noise_median: Median motor-noise std (stick units).
+        noise_logsd: Log-sd of the motor noise.
+        speed_median: Median cruise speed (m/s): impatience.
+        speed_logsd: Log-sd of the cruise speed.
+        side_belief_median: Median prior belief of side-engine strength (ratio of truth;
+            below 1 over-steers).
+        side_belief_logsd: Log-sd of that belief.
+        main_belief_median: Median prior belief of main-engine strength (ratio of truth).
+        bang_bang_max: Upper end of the uniform bang-bang probability.
+        delay_range: Reaction delay range (s).
+        tilt_range: Accepted tilt range (deg).
+        height_range: Preferred cruise height range (m above ground).
+        margin_range: Obstacle clearance range (m).
+        aim_sd_range: Gap aiming-error std range (m).
+        prior_weight_range: Seconds of flight the prior beliefs are worth.
+        practice_tau_range: Flight time over which naive flaws fade (s).
+    """
+
+    overgain_median: float = 0.6
+    overgain_logsd: float = 0.5
+    lapse_median: float = 0.08
+    lapse_logsd: float = 0.5
+    noise_median: float = 0.1
+    noise_logsd: float = 0.4
+    speed_median: float = 3.0
+    speed_logsd: float = 0.3
+    side_belief_median: float = 0.7
+    side_belief_logsd: float = 0.25
+    main_belief_median: float = 0.85
+    bang_bang_max: float = 0.4
+    delay_range: tuple[float, float] = (0.15, 0.35)
+    tilt_range: tuple[float, float] = (20.0, 40.0)
+    height_range: tuple[float, float] = (3.0, 8.0)
+    margin_range: tuple[float, float] = (0.8, 2.0)
+    aim_sd_range: tuple[float, float] = (0.1, 0.5)
+    prior_weight_range: tuple[float, float] = (30.0, 120.0)
+    practice_tau_range: tuple[float, float] = (150.0, 450.0)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            vals = v if isinstance(v, tuple) else (v,)
+            if not all(math.isfinite(x) and x >= 0.0 for x in vals):
+                raise InvalidArgumentError(f"PopulationConfig.{f.name} must be finite and >= 0")
+            if isinstance(v, tuple) and (len(v) != 2 or v[0] > v[1]):
+                raise InvalidArgumentError(f"PopulationConfig.{f.name} must be (low, high)")
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able form."""
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> PopulationConfig:
+        """Inverse of :meth:`to_dict`; missing keys keep their defaults."""
+        names = {f.name for f in fields(cls)}
+        extra = set(d) - names
+        if extra:
+            raise InvalidArgumentError(f"unknown PopulationConfig keys: {sorted(extra)}")
+        return replace(cls(), **{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+
+
+def make_participant(
+    index: int, seed: int, config: PopulationConfig | None = None
+) -> OperatorParams:
+    """Draw participant ``index`` of the population seeded ``seed``.
+
+    Args:
+        index: Participant index (>= 0).
+        seed: Population seed (>= 0).
+        config: Trait distributions (default: the calibrated :class:`PopulationConfig`).
+
+    Returns:
+        The participant's traits.
+    """
+    if index < 0 or seed < 0:
+        raise InvalidArgumentError(f"index and seed must be >= 0, got {index}, {seed}")
+    c = config or PopulationConfig()
+    rng = np.random.default_rng(np.random.SeedSequence((int(seed), int(index))))
+
+    def logn(median: float, logsd: float) -> float:
+        return float(median * math.exp(logsd * rng.standard_normal()))
+
+    def uni(r: tuple[float, float]) -> float:
+        return float(rng.uniform(r[0], r[1]))
+
+    return OperatorParams(
+        participant=int(index),
+        seed=int(rng.integers(0, 2**31 - 1)),
+        delay_s=uni(c.delay_range),
+        tick_steps=2,
+        motor_noise=logn(c.noise_median, c.noise_logsd),
+        overgain=1.0 + logn(c.overgain_median, c.overgain_logsd),
+        bang_bang=uni((0.0, min(1.0, c.bang_bang_max))),
+        lapse_rate=logn(c.lapse_median, c.lapse_logsd),
+        lapse_s=uni((0.3, 0.9)),
+        stuck_prob=uni((0.2, 0.8)),
+        cruise_speed=logn(c.speed_median, c.speed_logsd),
+        max_tilt_deg=uni(c.tilt_range),
+        cruise_height=uni(c.height_range),
+        margin=uni(c.margin_range),
+        aim_sd=uni(c.aim_sd_range),
+        a_main_belief=logn(c.main_belief_median, 0.2),
+        b_side_belief=logn(c.side_belief_median, c.side_belief_logsd),
+        prior_weight_s=uni(c.prior_weight_range),
+        practice_tau_s=uni(c.practice_tau_range),
+        dodge_up=uni((0.4, 1.0)),
+        wait_prob=uni((0.0, 0.4)),
+    )
+
+
+def make_population(
+    n: int, seed: int, config: PopulationConfig | None = None
+) -> list[OperatorParams]:
+    """Draw ``n`` seeded, heterogeneous participants.
+
+    Args:
+        n: Number of participants (>= 1).
+        seed: Population seed (>= 0).
+        config: Trait distributions (default: the calibrated :class:`PopulationConfig`).
+
+    Returns:
+        The participants' traits, index ``0..n-1``.
+    """
+    if n < 1:
+        raise InvalidArgumentError(f"n must be >= 1, got {n}")
+    return [make_participant(i, seed, config) for i in range(n)]
+
+
+__all__ = ["PopulationConfig", "make_participant", "make_population"]

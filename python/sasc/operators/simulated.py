@@ -1,0 +1,327 @@
+"""A simulated participant: a route-following pilot with human flaws and learning.
+
+Each control tick (every ``tick_steps`` env steps — people correct intermittently) the
+pilot looks at a *delayed* view of the lander (reaction delay) and runs a cascade:
+
+* route → target velocity (cruise speed along x, a height-tracking vertical speed),
+* velocity error → wanted acceleration → target tilt and main-engine power, using its
+  internal estimate of the main engine's strength,
+* tilt error → wanted spin rate → wanted angular acceleration → side stick, using its
+  internal estimate of the side engines' strength (an under-estimate over-steers),
+
+then the flaws go on top: an extra naive over-gain on the attitude loop, motor noise,
+bang-bang stick use (inputs pushed to the extremes), lapses (no input, or a stuck
+input) and impatience (a high cruise speed and a wide tilt it will accept). Moving
+obstacles are dodged by climbing over / ducking under them or waiting for them to
+pass. Flaws fade, and the internal model sharpens, with the operator's own airborne
+flight time (:mod:`sasc.operators.skill`).
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from sasc.errors import InvalidArgumentError
+from sasc.operators.base import DT, Transition
+from sasc.operators.route import Route, plan_route
+from sasc.operators.skill import GRAVITY, SkillState, practice_factor
+
+#: True strengths of the lander's engines (measured on the Gymnasium lander): main
+#: acceleration per unit power (m/s^2) and side angular acceleration per unit power
+#: (rad/s^2, a positive side command spins clockwise). Used only to express an
+#: operator's prior beliefs as ratios; the operator never reads the truth while flying.
+TRUE_A_MAIN = 18.4
+TRUE_B_SIDE = -5.0
+
+
+@dataclass(frozen=True)
+class OperatorParams:
+    """One participant's traits (drawn by :func:`sasc.operators.population.make_population`).
+
+    Attributes:
+        participant: Participant index.
+        seed: Seed of this participant's own randomness.
+        delay_s: Reaction delay (s): it acts on what it saw this long ago.
+        tick_steps: Env steps between control corrections.
+        motor_noise: Std of stick noise per correction.
+        overgain: Naive extra gain of the attitude loop (1 = none), fades with practice.
+        bang_bang: Probability that a correction is pushed to the stick's extremes.
+        lapse_rate: Naive lapses per second of flight, fades with practice.
+        lapse_s: Mean lapse length (s).
+        stuck_prob: Probability a lapse holds the last input rather than releasing it.
+        cruise_speed: Wanted speed along the route (m/s) — impatience.
+        max_tilt_deg: Largest tilt it will command (deg).
+        cruise_height: Preferred height above the ground (m).
+        margin: Clearance it wants from obstacles (m).
+        aim_sd: Std of its aiming error through gaps (m).
+        a_main_belief: Prior belief of main strength as a ratio of the truth.
+        b_side_belief: Prior belief of side strength as a ratio of the truth.
+        prior_weight_s: Seconds of flight the prior beliefs are worth.
+        practice_tau_s: Flight time over which naive flaws fade (s).
+        dodge_up: Probability it climbs over (rather than ducks under) a moving obstacle.
+        wait_prob: Probability it waits for a moving obstacle instead of dodging.
+    """
+
+    participant: int = 0
+    seed: int = 0
+    delay_s: float = 0.25
+    tick_steps: int = 2
+    motor_noise: float = 0.1
+    overgain: float = 1.5
+    bang_bang: float = 0.2
+    lapse_rate: float = 0.1
+    lapse_s: float = 0.5
+    stuck_prob: float = 0.5
+    cruise_speed: float = 3.0
+    max_tilt_deg: float = 25.0
+    cruise_height: float = 5.0
+    margin: float = 1.5
+    aim_sd: float = 0.3
+    a_main_belief: float = 0.8
+    b_side_belief: float = 0.6
+    prior_weight_s: float = 60.0
+    practice_tau_s: float = 200.0
+    dodge_up: float = 0.7
+    wait_prob: float = 0.2
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not math.isfinite(v):
+                raise InvalidArgumentError(f"OperatorParams.{f.name} must be finite, got {v}")
+        positive = ("delay_s", "lapse_s", "cruise_speed", "max_tilt_deg", "cruise_height")
+        positive += ("a_main_belief", "b_side_belief", "prior_weight_s", "practice_tau_s")
+        for name in positive:
+            if not getattr(self, name) > 0.0:
+                raise InvalidArgumentError(f"OperatorParams.{name} must be > 0")
+        for name in ("bang_bang", "stuck_prob", "dodge_up", "wait_prob"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise InvalidArgumentError(f"OperatorParams.{name} must lie in [0, 1]")
+        if self.tick_steps < 1:
+            raise InvalidArgumentError("OperatorParams.tick_steps must be >= 1")
+        if self.overgain < 1.0 or self.motor_noise < 0 or self.lapse_rate < 0:
+            raise InvalidArgumentError("overgain must be >= 1, motor_noise/lapse_rate >= 0")
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-able form."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> OperatorParams:
+        """Inverse of :meth:`to_dict` (unknown keys are an error)."""
+        names = {f.name for f in fields(cls)}
+        extra = set(d) - names
+        if extra:
+            raise InvalidArgumentError(f"unknown OperatorParams keys: {sorted(extra)}")
+        return cls(**d)
+
+
+# Cascade gains of a skilled pilot (1/s); the flaws act on top of these.
+_K_Y = 0.8  # height error -> vertical speed
+_VY_MAX = 3.0
+_K_V = 1.6  # velocity error -> acceleration
+_K_TH = 3.0  # tilt error -> spin rate
+_K_OM = 5.0  # spin-rate error -> angular acceleration
+_DODGE_HORIZON_S = 3.0
+
+
+class SimulatedOperator:
+    """A simulated participant implementing :class:`sasc.operators.base.Operator`.
+
+    Args:
+        params: The participant's traits.
+        state: A learning state from :meth:`get_state` (None: a naive operator).
+    """
+
+    def __init__(self, params: OperatorParams, state: dict[str, Any] | None = None) -> None:
+        self.params = params
+        if state is None:
+            self.skill = SkillState.naive(
+                TRUE_A_MAIN * params.a_main_belief,
+                TRUE_B_SIDE * params.b_side_belief,
+                params.prior_weight_s,
+            )
+        else:
+            self.skill = SkillState.from_dict(state)
+        self._delay_steps = max(0, int(round(params.delay_s / DT)))
+        self._route: Route | None = None
+        self._rng = random.Random(params.seed)
+        self._buf: list[tuple[float, ...]] = []
+        self._step = 0
+        self._cmd = (-1.0, 0.0)
+        self._lapse_left = 0.0
+        self._lapse_stuck = False
+        self._dodge: tuple[float, float] | None = None  # (target y or nan=wait, until t)
+
+    # ---------------------------------------------------------------- interface
+    def reset(self, episode_info: dict[str, Any]) -> None:
+        """Plan this trial's route from the scene and clear the per-trial memory."""
+        p = self.params
+        self._rng = random.Random(p.seed * 1_000_003 + self.skill.trials)
+        ctx = episode_info.get("safety_context") or {}
+        self._ground = float(ctx.get("ground_y", 0.0))
+        bounds = ctx.get("bounds", (0.0, 40.0, 0.0, 20.0))
+        self._ceiling = float(bounds[3])
+        self._floor_x = float(bounds[0])
+        self._finish = float(episode_info.get("finish_x", bounds[1] - 6.0))
+        obstacles = episode_info.get("obstacles")
+        obs = [] if obstacles is None else np.asarray(obstacles, dtype=float).tolist()
+        static = [(o[0], o[1], o[2]) for o in obs if o[3] == 0.0 and o[4] == 0.0]
+        x0 = float(episode_info.get("start_x", bounds[0] + 4.0))
+        self._route = plan_route(
+            x0,
+            self._finish,
+            self._ground,
+            self._ceiling,
+            p.cruise_height,
+            static,
+            p.margin,
+            aim_offset=self._rng.gauss(0.0, p.aim_sd),
+        )
+        self._buf = []
+        self._step = 0
+        self._cmd = (-1.0, 0.0)
+        self._lapse_left = 0.0
+        self._dodge = None
+        self._waits = self._rng.random() < p.wait_prob
+        self._up = self._rng.random() < p.dodge_up
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        """Stick command for this step (held between control ticks)."""
+        if self._route is None:
+            self.reset(info)
+        buf = self._buf
+        buf.append(tuple(obs.tolist()))
+        if len(buf) > self._delay_steps + 1:
+            del buf[0]
+        if self._step % self.params.tick_steps == 0:
+            self._cmd = self._decide(buf[0], info)
+        self._step += 1
+        return np.array(self._cmd)
+
+    def observe(self, transition: Transition) -> None:
+        """Learn from one flown step."""
+        self.skill.learn(transition)
+
+    def end_trial(self, outcome: str | None) -> None:
+        """Count the trial; the route is planned afresh next time."""
+        self.skill.trials += 1
+        if outcome == "success":
+            self.skill.successes += 1
+        elif outcome is not None:
+            self.skill.crashes += 1
+        self._route = None
+
+    def get_state(self) -> dict[str, Any]:
+        """The JSON-able learning state."""
+        return self.skill.to_dict()
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restore a learning state."""
+        self.skill = SkillState.from_dict(state)
+
+    # ---------------------------------------------------------------- pilot
+    def _decide(self, s: tuple[float, ...], info: dict[str, Any]) -> tuple[float, float]:
+        p, rng = self.params, self._rng
+        period = p.tick_steps * DT
+        practice = practice_factor(self.skill.flight_time, p.practice_tau_s)
+
+        # Lapses: a moment of no input, or a hand frozen on the sticks.
+        if self._lapse_left > 0.0:
+            self._lapse_left -= period
+            return self._cmd if self._lapse_stuck else (-1.0, 0.0)
+        airborne = s[1] - self._ground > 0.8
+        if airborne and rng.random() < p.lapse_rate * practice * period:
+            self._lapse_left = rng.expovariate(1.0 / p.lapse_s)
+            self._lapse_stuck = rng.random() < p.stuck_prob
+            return self._cmd if self._lapse_stuck else (-1.0, 0.0)
+
+        x, y, th, vx, vy, om = s
+        assert self._route is not None
+        y_ref, slope = self._route.height(x)
+        vx_ref = p.cruise_speed * min(1.0, max(0.0, (y - self._ground - 0.8) / 2.0))
+        if x > self._finish + 2.0:
+            vx_ref = 0.0
+        # Moving obstacles: climb over, duck under or wait.
+        obstacles = info.get("obstacles")
+        if obstacles is not None and len(obstacles):
+            y_ref, vx_ref = self._dodge_moving(x, y, vx_ref, y_ref, obstacles, info)
+
+        vy_ref = _K_Y * (y_ref - y) + slope * vx
+        vy_ref = min(_VY_MAX, max(-_VY_MAX, vy_ref))
+        ax = _K_V * (vx_ref - vx)
+        ay = _K_V * (vy_ref - vy) + GRAVITY
+        if ay < 0.5:
+            ay = 0.5
+        tilt_max = math.radians(p.max_tilt_deg)
+        th_ref = math.atan2(-ax, ay)
+        th_ref = min(tilt_max, max(-tilt_max, th_ref))
+
+        a_main = self.skill.a_main.value
+        c = math.cos(th)
+        power = math.hypot(ax, ay) / (a_main * max(c, 0.4))
+        if c < 0.2:
+            power = 0.0  # upside down: thrust would drive it into the ground
+        main = 2.0 * power - 1.0 if power > 0.25 else -1.0
+
+        over = 1.0 + (p.overgain - 1.0) * practice
+        alpha = _K_OM * over * (_K_TH * over * (th_ref - th) - om)
+        side = alpha / self.skill.b_side.value
+
+        if p.motor_noise > 0.0:
+            main += rng.gauss(0.0, p.motor_noise)
+            side += rng.gauss(0.0, p.motor_noise)
+        if rng.random() < p.bang_bang:
+            main = 1.0 if main > 0.0 else -1.0
+            side = (1.0 if side > 0 else -1.0) if abs(side) > 0.3 else 0.0
+        main = min(1.0, max(-1.0, main))
+        side = min(1.0, max(-1.0, side))
+        return (main, side)
+
+    def _dodge_moving(
+        self,
+        x: float,
+        y: float,
+        vx_ref: float,
+        y_ref: float,
+        obstacles: Any,
+        info: dict[str, Any],
+    ) -> tuple[float, float]:
+        p = self.params
+        t = float(info.get("time", self._step * DT))
+        if self._dodge is not None and t > self._dodge[1]:
+            self._dodge = None
+        for o in obstacles.tolist() if hasattr(obstacles, "tolist") else obstacles:
+            cx, cy, r, ovx, ovy = o
+            if ovx == 0.0 and ovy == 0.0:
+                continue
+            # Closest approach over the horizon, lander moving at its wanted speed.
+            rx, ry = cx - x, cy - y
+            wx, wy = ovx - vx_ref, ovy
+            w2 = wx * wx + wy * wy
+            tc = 0.0 if w2 < 1e-9 else min(_DODGE_HORIZON_S, max(0.0, -(rx * wx + ry * wy) / w2))
+            dx, dy = rx + wx * tc, ry + wy * tc
+            if math.hypot(dx, dy) < r + p.margin + 1.0:
+                if self._waits:
+                    self._dodge = (math.nan, t + tc + 0.5)
+                else:
+                    up = cy + r + p.margin + 1.0
+                    down = cy - r - p.margin - 1.0
+                    ok_down = down > self._ground + 1.2
+                    ok_up = up < self._ceiling - 1.0
+                    target = up if (self._up and ok_up) or not ok_down else down
+                    self._dodge = (target, t + tc + (2.0 * r + p.margin) / max(abs(wx), 0.5))
+                break
+        if self._dodge is None:
+            return y_ref, vx_ref
+        if math.isnan(self._dodge[0]):
+            return y_ref, 0.0
+        return self._dodge[0], vx_ref
+
+
+__all__ = ["TRUE_A_MAIN", "TRUE_B_SIDE", "OperatorParams", "SimulatedOperator"]
