@@ -110,7 +110,8 @@ def fly(
 
     Returns:
         ``(outcome, trajectory)``: outcome is None when the time ran out; trajectory
-        holds the arrays ``t, states, u_h, u_a, u, mode, obstacles`` of CONTRACTS.md.
+        holds the arrays ``t, states, u_h, u_a, u, mode, obstacles`` of CONTRACTS.md
+        plus ``clearance`` (T+1,) from the env's info (inf without obstacles).
     """
     obs, info = env.reset(seed=int(seed))
     operator.reset(visible_info(info))
@@ -122,6 +123,8 @@ def fly(
     u_a = np.full((max_steps, 2), np.nan)
     u = np.empty((max_steps, 2))
     mode = np.zeros(max_steps, dtype=np.int8)
+    clear = np.full(max_steps + 1, np.inf)
+    clear[0] = float(info.get("clearance", math.inf))
     obstacles = [np.asarray(info.get("obstacles", np.zeros((0, 5))), dtype=float)]
     states[0] = obs
     ts[0] = float(info.get("time", 0.0))
@@ -143,6 +146,7 @@ def fly(
             u[k] = np.clip(a, -1.0, 1.0)
         states[k + 1] = obs
         ts[k + 1] = float(info.get("time", (k + 1) * dt))
+        clear[k + 1] = info.get("clearance", math.inf)
         obstacles.append(np.asarray(info.get("obstacles", np.zeros((0, 5))), dtype=float))
         s1 = tuple(obs.tolist())
         legs = info.get("leg_contacts", (False, False))
@@ -168,8 +172,18 @@ def fly(
         "u": u[:n].copy(),
         "mode": mode[:n].copy(),
         "obstacles": obs_arr,
+        "clearance": clear[: n + 1].copy(),
     }
     return outcome, traj
+
+
+def _options(config: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The study config with its ``options`` (the trial function's settings) on top."""
+    config = dict(config or {})
+    opts = dict(config.pop("options", None) or {})
+    if "population_seed" not in opts and "seed" in config:
+        opts["population_seed"] = config["seed"]
+    return {**config, **opts}
 
 
 def run_trial(
@@ -181,13 +195,14 @@ def run_trial(
         spec: A ``sasc.study.protocol.TrialSpec`` (or mapping) with ``participant``,
             ``env``, ``paradigm``, ``trial``, ``seed`` and optionally ``max_time_s``.
         operator_state: The participant's state from its previous trial (None: naive).
-        config: Study config: participant traits (see :func:`participant_params`),
-            ``max_time_s``, ``env_kwargs``, ``shared_kwargs``.
+        config: Study config; its ``options`` (or top level) may set the participant
+            traits (see :func:`participant_params`; ``population_seed`` defaults to the
+            study ``seed``), ``max_time_s``, ``env_kwargs``, ``shared_kwargs``.
 
     Returns:
         ``(record, trajectory, new_operator_state)``.
     """
-    config = config or {}
+    config = _options(config)
     participant = int(_spec_get(spec, "participant", 0))
     env_key = str(_spec_get(spec, "env"))
     paradigm = str(_spec_get(spec, "paradigm"))
@@ -205,52 +220,54 @@ def run_trial(
         outcome, traj = fly(env, operator, seed, max_time)
     finally:
         env.close()
-    record = trial_record(spec, outcome, traj)
+    clearance = traj.pop("clearance", None)
+    record = trial_record(outcome, traj, clearance)
     return record, traj, {"params": params.to_dict(), "skill": operator.get_state()}
 
 
-def trial_record(spec: Any, outcome: str | None, traj: dict[str, np.ndarray]) -> dict[str, Any]:
-    """The trial's table row: identity fields plus the study room's metrics.
+def trial_record(
+    outcome: str | None, traj: dict[str, np.ndarray], clearance: np.ndarray | None = None
+) -> dict[str, Any]:
+    """The trial's metric columns (``sasc.study.storage.RECORD_COLUMNS``).
 
     Uses ``sasc.study.storage.trial_metrics`` when the study room provides it; until then
-    :func:`_provisional_metrics` (to be deleted then).
+    :func:`_provisional_metrics` (the same columns; to be deleted then).
+
+    Args:
+        outcome: The env's outcome, None when the time ran out (stored as "timeout").
+        traj: The trajectory arrays.
+        clearance: Per-step clearance from the env's info (optional).
     """
-    participant = int(_spec_get(spec, "participant", 0))
-    env_key = str(_spec_get(spec, "env"))
-    paradigm = str(_spec_get(spec, "paradigm"))
-    trial = int(_spec_get(spec, "trial", 0))
-    rec = {
-        "trial_id": f"p{participant:02d}-{env_key}-{paradigm}-{trial:02d}",
-        "participant": participant,
-        "env": env_key,
-        "paradigm": paradigm,
-        "trial": trial,
-        "seed": int(_spec_get(spec, "seed", 0)),
-        "outcome": outcome if outcome is not None else "timeout",
-    }
+    out = outcome if outcome is not None else "timeout"
     try:
-        from sasc.study.storage import trial_metrics  # type: ignore[attr-defined]
+        from sasc.study.storage import trial_metrics
     except ImportError:
-        trial_metrics = _provisional_metrics
-    rec.update(trial_metrics(traj, outcome))
-    return rec
+        return _provisional_metrics(traj, out, clearance)
+    return trial_metrics(traj, out, clearance=clearance)
 
 
-def _provisional_metrics(traj: dict[str, np.ndarray], outcome: str | None) -> dict[str, Any]:
-    """Per-trial metrics (paper Table 1) until the study room's function lands."""
+def _provisional_metrics(
+    traj: dict[str, np.ndarray], outcome: str, clearance: np.ndarray | None
+) -> dict[str, Any]:
+    """Paper Table 1 metrics until the study room's function lands (same columns)."""
     st = traj["states"]
-    seg = np.diff(st[:, :2], axis=0)
     last = st[-1]
     n = len(traj["mode"])
+    counts = np.bincount(traj["mode"].astype(np.int64), minlength=3) if n else np.zeros(3)
+    heading = (float(last[2]) + math.pi) % (2.0 * math.pi) - math.pi
+    finite = clearance[np.isfinite(clearance)] if clearance is not None else np.zeros(0)
     return {
-        "success": outcome == "success",
-        "time_s": float(traj["t"][-1] - traj["t"][0]),
-        "path_length_m": float(np.hypot(seg[:, 0], seg[:, 1]).sum()),
+        "outcome": outcome,
+        "success": int(outcome == "success"),
+        "path_length": float(np.hypot(np.diff(st[:, 0]), np.diff(st[:, 1])).sum()),
+        "trial_time": float(traj["t"][-1] - traj["t"][0]),
         "final_speed": float(math.hypot(last[3], last[4])),
-        "final_heading_deg": float(abs(math.degrees(last[2]))),
+        "final_heading_deg": abs(math.degrees(heading)),
+        "min_clearance": float(finite.min()) if finite.size else math.inf,
+        "frac_accepted": float(counts[0] / n) if n else 0.0,
+        "frac_blocked": float(counts[1] / n) if n else 0.0,
+        "frac_replaced": float(counts[2] / n) if n else 0.0,
         "n_steps": n,
-        "frac_blocked": float((traj["mode"] == 1).mean()) if n else 0.0,
-        "frac_replaced": float((traj["mode"] == 2).mean()) if n else 0.0,
     }
 
 

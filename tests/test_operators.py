@@ -1,0 +1,190 @@
+"""Operators: the interface helpers, skill learning, population and the pilot itself."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from sasc.errors import InvalidArgumentError
+from sasc.operators import (
+    OperatorParams,
+    PopulationConfig,
+    SimulatedOperator,
+    SkillState,
+    Transition,
+    engine_power,
+    make_participant,
+    make_population,
+    visible_info,
+)
+from sasc.operators.base import check_action
+from sasc.operators.route import plan_route
+
+
+def test_engine_power_matches_gymnasium_mapping():
+    assert engine_power(-1.0, 0.0) == (0.0, 0.0)
+    assert engine_power(0.0, 0.4) == (0.0, 0.0)
+    assert engine_power(1.0, 1.0) == (1.0, 1.0)
+    assert engine_power(0.5, -0.7) == (0.75, -0.7)
+
+
+def test_visible_info_hides_autonomy_internals():
+    info = {"obstacles": np.zeros((0, 5)), "finish_x": 33.0, "u_a": np.ones(2), "mode": "blocked"}
+    seen = visible_info(info)
+    assert "u_a" not in seen and "mode" not in seen and seen["finish_x"] == 33.0
+
+
+def test_check_action_rejects_bad_input():
+    with pytest.raises(InvalidArgumentError, match="shape"):
+        check_action([1.0])
+    with pytest.raises(InvalidArgumentError, match="finite"):
+        check_action([math.nan, 0.0])
+    with pytest.raises(InvalidArgumentError, match=r"\[-1, 1\]"):
+        check_action([2.0, 0.0])
+
+
+def test_skill_model_learns_true_engine_strengths_from_transitions():
+    skill = SkillState.naive(9.0, -2.0, prior_weight_s=5.0)
+    rng = np.random.default_rng(0)
+    a_true, b_true = 18.4, -5.0
+    for _ in range(3000):
+        main, side = rng.uniform(-1, 1, 2)
+        pm, ps = engine_power(main, side)
+        th = rng.uniform(-0.3, 0.3)
+        s0 = (0.0, 5.0, th, 0.0, 0.0, 0.0)
+        vy = (a_true * pm * math.cos(th) - 10.0) * 0.02
+        om = b_true * ps * 0.02
+        skill.learn(Transition(s0, (main, side), (0.0, 5.0, th, 0.0, vy, om)))
+    assert abs(skill.a_main.value - a_true) < 1.0
+    assert abs(skill.b_side.value - b_true) < 0.3
+    assert skill.flight_time == pytest.approx(60.0)
+
+
+def test_skill_prior_weight_slows_learning():
+    fast = SkillState.naive(9.0, -2.0, prior_weight_s=2.0)
+    slow = SkillState.naive(9.0, -2.0, prior_weight_s=200.0)
+    tr = Transition((0, 5, 0, 0, 0, 0), (1.0, 1.0), (0, 5, 0, 0, (18.4 - 10) * 0.02, -0.1))
+    for _ in range(500):
+        fast.learn(tr)
+        slow.learn(tr)
+    assert abs(fast.a_main.value - 18.4) < abs(slow.a_main.value - 18.4)
+
+
+def test_skill_ignores_ground_contact_steps():
+    skill = SkillState.naive(9.0, -2.0, 5.0)
+    skill.learn(Transition((0,) * 6, (1.0, 1.0), (0, 0, 0, 0, 5.0, 0), airborne=False))
+    assert skill.flight_time == 0.0 and skill.a_main.value == 9.0
+
+
+def test_skill_state_round_trips_through_json():
+    skill = SkillState.naive(15.0, -4.0, 30.0)
+    skill.learn(Transition((0, 5, 0.1, 0, 0, 0), (0.5, 0.8), (0, 5, 0.1, 0, 0.1, -0.08)))
+    d = json.loads(json.dumps(skill.to_dict()))
+    again = SkillState.from_dict(d)
+    assert again.a_main.value == skill.a_main.value and again.flight_time == skill.flight_time
+    with pytest.raises(InvalidArgumentError, match="malformed"):
+        SkillState.from_dict({"a_main": [1.0]})
+
+
+def test_population_is_seeded_heterogeneous_and_index_stable():
+    a = make_population(8, 3)
+    assert a == make_population(8, 3)
+    assert a != make_population(8, 4)
+    assert make_population(20, 3)[5] == make_participant(5, 3)
+    delays = [p.delay_s for p in a]
+    assert all(0.15 <= d <= 0.35 for d in delays) and np.std(delays) > 0.02
+    assert len({round(p.overgain, 6) for p in a}) == 8
+
+
+def test_population_config_round_trip_and_validation():
+    cfg = PopulationConfig(overgain_median=1.1)
+    assert PopulationConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
+    with pytest.raises(InvalidArgumentError, match="unknown"):
+        PopulationConfig.from_dict({"bogus": 1})
+    with pytest.raises(InvalidArgumentError, match="delay_range"):
+        PopulationConfig(delay_range=(0.4, 0.1))
+    with pytest.raises(InvalidArgumentError, match="n must be"):
+        make_population(0, 0)
+
+
+def test_operator_params_validation():
+    with pytest.raises(InvalidArgumentError, match="bang_bang"):
+        OperatorParams(bang_bang=1.5)
+    with pytest.raises(InvalidArgumentError, match="delay_s"):
+        OperatorParams(delay_s=math.nan)
+    p = make_participant(0, 0)
+    assert OperatorParams.from_dict(json.loads(json.dumps(p.to_dict()))) == p
+
+
+def test_route_goes_through_the_gap_between_two_obstacles():
+    # A floor-standing circle and a hanging one leave a gap between y = 7 and y = 10.
+    circles = [(20.0, 2.0, 5.0), (20.0, 15.0, 5.0)]
+    r = plan_route(4.0, 33.0, 0.0, 20.0, 14.0, circles, margin=1.0)
+    y, _ = r.height(20.0)
+    assert 7.0 < y < 10.0
+    assert r.height(4.0)[0] == pytest.approx(14.0)  # its own cruise height elsewhere
+    free = plan_route(4.0, 33.0, 0.0, 20.0, 5.0, [], margin=1.0)
+    assert free.height(20.0)[0] == pytest.approx(5.0)
+
+
+def _scene(obstacles=None):
+    obstacles = np.zeros((0, 5)) if obstacles is None else np.asarray(obstacles, float)
+    return {
+        "safety_context": {"ground_y": 0.0, "bounds": np.array([0, 40, 0, 20.0])},
+        "finish_x": 33.0,
+        "obstacles": obstacles,
+        "time": 0.0,
+    }
+
+
+def test_operator_reacts_on_delayed_observations():
+    p = OperatorParams(delay_s=0.2, tick_steps=1, motor_noise=0.0, bang_bang=0.0, lapse_rate=0.0)
+    op = SimulatedOperator(p)
+    op.reset(_scene())
+    level = np.array([4.0, 5.0, 0.0, 0.0, 0.0, 0.0])
+    tipped = np.array([4.0, 5.0, 0.8, 0.0, 0.0, 0.0])
+    first = op.act(level, _scene())
+    for _ in range(5):
+        a = op.act(tipped, _scene())
+        assert a[1] == pytest.approx(first[1])  # still sees the level lander
+    for _ in range(10):
+        a = op.act(tipped, _scene())
+    assert a[1] > 0.5  # now it sees the tilt and fires the side engine to right it
+
+
+def test_operator_is_deterministic_and_actions_in_range():
+    p = make_participant(2, 0)
+    outs = []
+    for _ in range(2):
+        op = SimulatedOperator(p)
+        op.reset(_scene())
+        acts = [
+            op.act(np.array([4.0, 1.0 + 0.01 * k, 0.05, 0.1, 0.2, 0.0]), _scene())
+            for k in range(300)
+        ]
+        outs.append(np.array(acts))
+    np.testing.assert_array_equal(outs[0], outs[1])
+    assert np.all(np.abs(outs[0]) <= 1.0)
+
+
+def test_operator_climbs_over_an_oncoming_obstacle():
+    p = OperatorParams(dodge_up=1.0, wait_prob=0.0, motor_noise=0.0, bang_bang=0.0, lapse_rate=0.0)
+    op = SimulatedOperator(p)
+    op.reset(_scene())
+    s = np.array([10.0, 5.0, 0.0, 3.0, 0.0, 0.0])
+    calm = [op.act(s, _scene())[0] for _ in range(20)][-1]
+    op2 = SimulatedOperator(p)
+    op2.reset(_scene())
+    threat = _scene([[16.0, 5.0, 1.0, -3.0, 0.0]])
+    climb = [op2.act(s, threat)[0] for _ in range(20)][-1]
+    assert climb > calm  # more main thrust: it climbs
+
+
+def test_operator_state_round_trip():
+    op = SimulatedOperator(make_participant(0, 0))
+    op.observe(Transition((0, 5, 0, 0, 0, 0), (1.0, 0.9), (0, 5, 0, 0, 0.17, -0.09)))
+    st = json.loads(json.dumps(op.get_state()))
+    op2 = SimulatedOperator(make_participant(0, 0), st)
+    assert op2.get_state() == op.get_state()

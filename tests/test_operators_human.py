@@ -1,0 +1,57 @@
+"""Human input: keyboard and gamepad map to the lander's sticks as documented."""
+
+from __future__ import annotations
+
+import pygame
+import pytest
+from sasc.errors import InvalidArgumentError
+from sasc.operators.human import HumanOperator, axes_to_action, keys_to_action
+
+
+def test_keys_to_action():
+    assert keys_to_action({}) == (-1.0, 0.0)
+    assert keys_to_action({"up": True, "right": True}) == (1.0, 1.0)
+    assert keys_to_action({"left": True}) == (-1.0, -1.0)
+    assert keys_to_action({"left": True, "right": True}) == (-1.0, 0.0)
+
+
+def test_axes_dominant_stick_is_main_other_is_side():
+    # Right-handed: right stick forward (axis 3 negative) = full main; left stick x = side.
+    assert axes_to_action({3: -1.0, 0: 0.6}) == (1.0, 0.6)
+    assert axes_to_action({3: 0.0}) == (-1.0, 0.0)
+    assert axes_to_action({3: 1.0}) == (-1.0, 0.0)  # pulling back is engine off
+    assert axes_to_action({3: -0.5}) == (0.0, 0.0)
+    assert axes_to_action({1: -1.0, 2: -0.7}, dominant="left") == (1.0, -0.7)
+    assert axes_to_action({0: 0.03}) == (-1.0, 0.0)  # deadzone
+    with pytest.raises(InvalidArgumentError, match="dominant"):
+        axes_to_action({}, dominant="middle")
+
+
+def test_synthetic_pygame_events_drive_the_command():
+    pygame.init()
+    op = HumanOperator("keyboard")
+    op.handle_event(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_w))
+    op.handle_event(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_LEFT))
+    assert op.command().tolist() == [1.0, -1.0]
+    op.handle_event(pygame.event.Event(pygame.KEYUP, key=pygame.K_w))
+    assert op.command().tolist() == [-1.0, -1.0]
+    op.handle_event(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_ESCAPE))
+    assert op.quit
+    pad = HumanOperator("gamepad", dominant="right")
+    pad.handle_event(pygame.event.Event(pygame.JOYAXISMOTION, axis=3, value=-0.75, joy=0))
+    pad.handle_event(pygame.event.Event(pygame.JOYAXISMOTION, axis=0, value=-1.0, joy=0))
+    assert pad.command().tolist() == [0.5, -1.0]
+
+
+def test_act_reads_posted_events():
+    pygame.init()
+    pygame.display.init()
+    op = HumanOperator("keyboard")
+    pygame.event.clear()
+    pygame.event.post(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_UP))
+    assert op.act(None, {}).tolist() == [1.0, 0.0]
+
+
+def test_bad_device():
+    with pytest.raises(InvalidArgumentError, match="device"):
+        HumanOperator("wheel")
