@@ -88,3 +88,17 @@ def test_run_trial_on_sasc_env_user_and_shared():
     assert st["skill"]["trials"] == 1
     rec2, _, st2 = run_trial({**spec, "trial": 1}, st, {"max_time_s": 30.0})
     assert st2["skill"]["trials"] == 2
+
+
+def test_trial_record_has_the_study_record_columns(ref_env):
+    from sasc.operators.trial import trial_record
+
+    outcome, tr = fly(ref_env, SimulatedOperator(make_participant(0, 0)), 2, 20.0)
+    rec = trial_record(outcome, tr, tr.pop("clearance"))
+    assert set(rec) == {
+        "outcome", "success", "path_length", "trial_time", "final_speed",
+        "final_heading_deg", "min_clearance", "frac_accepted", "frac_blocked",
+        "frac_replaced", "n_steps",
+    }  # fmt: skip
+    assert rec["n_steps"] == len(tr["mode"]) and rec["frac_accepted"] == 1.0
+    assert rec["success"] == int(outcome == "success")
