@@ -36,9 +36,9 @@ def test_run_then_report_then_resume(tmp_path, capsys):
 
 def test_missing_trial_function_and_bad_dir(tmp_path, capsys):
     code = main(["study", "run", "--out", str(tmp_path / "r"), "--participants", "2",
-                 "--no-progress"])  # fmt: skip
+                 "--trial-fn", "sasc.no_such:run_trial", "--no-progress"])  # fmt: skip
     assert code == 2
-    assert "sasc.operators.trial:run_trial" in capsys.readouterr().err
+    assert "sasc.no_such:run_trial" in capsys.readouterr().err
     assert main(["study", "report", str(tmp_path)]) == 2
     assert "not a study run directory" in capsys.readouterr().err
     assert main(["study", "run", "--out", str(tmp_path / "x"), "--participants", "3",

@@ -138,8 +138,9 @@ def test_config_mismatch_is_refused(reference):
 
 
 def test_missing_trial_function_is_named(tmp_path):
-    with pytest.raises(TrialFunctionError, match="sasc.operators.trial:run_trial"):
-        run_study(tmp_path, study_config(n_participants=2, trials_per_cell=1), progress=False)
+    config = study_config(n_participants=2, trials_per_cell=1, trial_fn="sasc.no_such:run_trial")
+    with pytest.raises(TrialFunctionError, match="sasc.no_such:run_trial"):
+        run_study(tmp_path, config, progress=False)
     assert not (tmp_path / "config.json").exists()
 
 
