@@ -24,11 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from sasc.errors import InvalidArgumentError
-
-try:
-    from sasc.study import storage
-except ImportError:  # until the study room is installed
-    from sasc.imitation import _runreader as storage
+from sasc.study import storage
 
 LABELS = ("u_h", "u")
 

@@ -11,18 +11,12 @@ lander's physics; evaluation against the real envs lives in
 
 from __future__ import annotations
 
-import csv
-import json
 from pathlib import Path
 
 import numpy as np
 
-TRIAL_COLUMNS = (
-    "trial_id", "participant", "group", "env", "paradigm", "block", "trial", "position",
-    "seed", "outcome", "success", "path_length", "trial_time", "final_speed",
-    "final_heading_deg", "min_clearance", "frac_accepted", "frac_blocked", "frac_replaced",
-    "n_steps",
-)  # fmt: skip
+from sasc.study import storage
+
 DT = 0.1
 
 
@@ -94,36 +88,24 @@ def write_run(
     Returns:
         The run directory.
     """
-    run_dir = Path(run_dir)
-    (run_dir / "trajectories").mkdir(parents=True, exist_ok=True)
-    rows = []
+    run_dir = storage.init_run(run_dir, {"synthetic": "sasc.imitation.synthetic"})
     k = 0
     for p in range(n_participants):
-        for env in envs:
-            for par in paradigms:
+        for e, env in enumerate(envs):
+            for q, par in enumerate(paradigms):
                 for i in range(trials):
                     k += 1
-                    tid = f"p{p:02d}-{env}-{par}-{i:02d}"
-                    seed = 1000 * p + 100 * envs.index(env) + 10 * paradigms.index(par) + i
-                    z = rollout(seed, steps)
-                    np.savez(run_dir / "trajectories" / f"{tid}.npz", **z)
+                    seed = 1000 * p + 100 * e + 10 * q + i
+                    traj = rollout(seed, steps)
                     outcome = "crash_ground" if k % fail_every == 0 else "success"
-                    rows.append(
-                        {
-                            "trial_id": tid, "participant": p, "group": "A", "env": env,
-                            "paradigm": par, "block": 0, "trial": i, "position": i, "seed": seed,
-                            "outcome": outcome, "success": int(outcome == "success"),
-                            "path_length": 0.0, "trial_time": steps * DT, "final_speed": 0.0,
-                            "final_heading_deg": 0.0, "min_clearance": float("inf"),
-                            "frac_accepted": 1.0, "frac_blocked": 0.0, "frac_replaced": 0.0,
-                            "n_steps": steps,
-                        }
-                    )  # fmt: skip
-    with open(run_dir / "trials.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=TRIAL_COLUMNS)
-        w.writeheader()
-        w.writerows(rows)
-    (run_dir / "config.json").write_text(json.dumps({"synthetic": "sasc.imitation.synthetic"}))
+                    row = {
+                        "trial_id": f"p{p:02d}-{env}-{par}-{i:02d}", "participant": p,
+                        "group": "A", "env": env, "paradigm": par, "block": q, "trial": i,
+                        "position": k - 1, "seed": seed,
+                        **storage.trial_metrics(traj, outcome),
+                    }  # fmt: skip
+                    storage.save_trajectory(run_dir, row["trial_id"], traj)
+                    storage.append_row(run_dir, row)
     return run_dir
 
 
