@@ -83,10 +83,7 @@ impl Dense {
     fn forward(&self, x: &[f64], y: &mut Vec<f64>, relu: bool) {
         y.clear();
         for (row, b) in self.weight.chunks_exact(self.n_in).zip(&self.bias) {
-            let mut acc = *b;
-            for (w, xi) in row.iter().zip(x) {
-                acc += w * xi;
-            }
+            let acc = b + dot(row, x);
             y.push(if relu { acc.max(0.0) } else { acc });
         }
     }
@@ -314,6 +311,25 @@ fn to_state(name: &str, v: &[f64]) -> Result<State> {
         )));
     }
     Ok(v.try_into().expect("checked length"))
+}
+
+/// Dot product with four independent accumulators, so that the compiler can
+/// keep several multiply-adds in flight (and vectorise) without fast-math.
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = a4
+        .remainder()
+        .iter()
+        .zip(b4.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in a4.zip(b4) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 fn argmax(v: &[f64]) -> usize {
