@@ -1,0 +1,381 @@
+"""Evaluation of pi_il and pi_il-sc in the paper's environments (Section 5.4).
+
+- **pi_il**: the learnt policy alone flies the env (no shared control).
+- **pi_il-sc**: the learnt policy's command takes the operator's place in front
+  of the same Sa-MDA allocator the demonstrations were flown with (``u_h`` is
+  replaced by ``u_il``): the env is built exactly as for a shared-control trial
+  (:func:`sasc.operators.trial.make_env` with the run's configuration) and
+  flown by :class:`ILOperator`.
+
+Episodes start from the demonstrations' start distribution: the same layouts,
+reset with the seeds of the environment's demonstrations (cycled), or fresh
+seeds when there are none. Per env and policy the summary reports the outcome
+shares, the clearance to obstacles, and how close the reproductions stay to the
+demonstrations (:func:`path_deviation`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sasc.errors import InvalidArgumentError
+from sasc.imitation.dataset import Demonstrations, load_demonstrations
+
+POLICIES = ("pi_il", "pi_il_sc")
+OUTCOMES = ("success", "crash_ground", "crash_obstacle", "out_of_bounds")
+MODE_ACCEPTED, MODE_BLOCKED, MODE_REPLACED = 0, 1, 2
+
+
+class ILOperator:
+    """A learnt policy behind the operator interface (``sasc.operators.Operator``).
+
+    It reads only the observation (the 6-D state) and does not learn online.
+
+    Args:
+        policy: anything with ``act(state) -> (2,)``: a Rust
+            ``sasc._sasc.MlpPolicy`` (fast) or an :class:`~sasc.imitation.policy.ILPolicy`.
+    """
+
+    def __init__(self, policy: Any) -> None:
+        self.policy = policy
+
+    def reset(self, episode_info: dict[str, Any]) -> None:
+        """Nothing to reset: pi_il is a function of the state."""
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        """pi_il(state) as the stick command."""
+        return np.asarray(self.policy.act(np.asarray(obs, dtype=np.float64)[:6]), dtype=float)
+
+    def observe(self, transition: Any) -> None:
+        """pi_il does not learn while flying."""
+
+    def end_trial(self, outcome: str | None) -> None:
+        """Nothing to record."""
+
+    def get_state(self) -> dict[str, Any]:
+        return {}
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """pi_il has no learning state."""
+
+
+@dataclass
+class Episode:
+    """One evaluation rollout.
+
+    Attributes:
+        env: environment key; policy: ``"pi_il"`` or ``"pi_il_sc"``; seed: reset seed.
+        outcome: the env's outcome, ``"timeout"`` when the time ran out.
+        traj: the trajectory arrays (``t, states, u_h, u_a, u, mode, obstacles,
+            clearance``) as :func:`sasc.operators.trial.fly` records them; under
+            pi_il-sc ``u_h`` holds ``u_il``.
+    """
+
+    env: str
+    policy: str
+    seed: int
+    outcome: str
+    traj: dict[str, np.ndarray]
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def min_clearance(self) -> float:
+        c = self.traj.get("clearance")
+        if c is None or not np.size(c):
+            return math.inf
+        return float(np.min(c))
+
+
+def allocator_violations(traj: dict[str, np.ndarray], atol: float = 1e-9) -> int:
+    """Steps where the applied action is not the Sa-MDA decision for the command.
+
+    Sa-MDA (paper Algorithm 1) applies ``u_h`` when accepted, zero when blocked
+    (which requires ``<u_h, u_a> < 0``), and ``u_a`` when the state is unsafe.
+
+    Args:
+        traj: a shared-control trajectory with ``u_h``, ``u_a``, ``u``, ``mode``.
+
+    Returns:
+        The number of inconsistent steps (0 for a correct shared-control run).
+    """
+    u, uh, ua, mode = (np.asarray(traj[k]) for k in ("u", "u_h", "u_a", "mode"))
+    acc = mode == MODE_ACCEPTED
+    blk = mode == MODE_BLOCKED
+    rep = mode == MODE_REPLACED
+    bad = ~(acc | blk | rep)
+    bad |= acc & ~np.all(np.abs(u - np.clip(uh, -1, 1)) <= atol, axis=1)
+    bad |= blk & ~np.all(np.abs(u) <= atol, axis=1)
+    bad |= blk & ~(np.sum(uh * ua, axis=1) < 0)
+    bad |= rep & ~np.all(np.abs(u - ua) <= atol, axis=1)
+    return int(bad.sum())
+
+
+def _point_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
+    """Distance from every point ``(m, 2)`` to a polyline ``(n, 2)``."""
+    if len(line) == 1:
+        return np.hypot(*(points - line[0]).T)
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    len2 = np.maximum(np.sum(ab * ab, axis=1), 1e-12)
+    ap = points[:, None, :] - a[None, :, :]
+    t = np.clip(np.sum(ap * ab[None], axis=2) / len2[None], 0.0, 1.0)
+    closest = a[None] + t[..., None] * ab[None]
+    return np.min(np.hypot(*(points[:, None, :] - closest).transpose(2, 0, 1)), axis=1)
+
+
+def path_deviation(path: np.ndarray, demos: list[np.ndarray], max_points: int = 400) -> float:
+    """Mean distance (m) from a reproduced path to the nearest demonstrated path.
+
+    For each demonstration, the mean over the reproduction's points of the
+    distance to that demonstration's polyline; the smallest such mean (the
+    nearest demonstration) is returned.
+
+    Args:
+        path: reproduced positions ``(T, 2)`` (x, y).
+        demos: demonstrated positions, each ``(T_i, 2)``.
+        max_points: the reproduction is subsampled evenly to at most this many points.
+
+    Returns:
+        The deviation in metres (NaN if there are no demonstrations).
+    """
+    path = np.asarray(path, dtype=float)
+    if path.ndim != 2 or path.shape[1] != 2 or len(path) == 0:
+        raise InvalidArgumentError(f"path: expected shape (T, 2) with T >= 1, got {path.shape}")
+    if not demos:
+        return math.nan
+    idx = np.unique(np.linspace(0, len(path) - 1, min(len(path), max_points)).astype(int))
+    pts = path[idx]
+    return float(min(np.mean(_point_to_polyline(pts, np.asarray(d, float))) for d in demos))
+
+
+def summarise(episodes: list[Episode], demo_paths: list[np.ndarray]) -> dict[str, Any]:
+    """The summary metrics of one env and policy.
+
+    Returns:
+        ``success``, ``crash_ground``, ``crash_obstacle``, ``out_of_bounds``,
+        ``timeout`` (shares of episodes), ``min_clearance`` (mean over episodes of
+        the episode's smallest clearance; ``None`` without obstacles),
+        ``min_clearance_worst``, ``path_deviation_m`` (mean over episodes),
+        ``allocator_violations`` (pi_il-sc only) and ``n``.
+    """
+    n = len(episodes)
+    out: dict[str, Any] = {}
+    for o in (*OUTCOMES, "timeout"):
+        out[o] = sum(e.outcome == o for e in episodes) / n if n else math.nan
+    clear = [e.min_clearance for e in episodes]
+    finite = [c for c in clear if math.isfinite(c)]
+    out["min_clearance"] = float(np.mean(finite)) if finite else None
+    out["min_clearance_worst"] = float(np.min(finite)) if finite else None
+    devs = [path_deviation(e.traj["states"][:, :2], demo_paths) for e in episodes]
+    out["path_deviation_m"] = float(np.mean(devs)) if devs else math.nan
+    if episodes and episodes[0].policy == "pi_il_sc":
+        out["allocator_violations"] = int(sum(allocator_violations(e.traj) for e in episodes))
+        modes = np.concatenate([e.traj["mode"] for e in episodes])
+        out["frac_blocked"] = float(np.mean(modes == MODE_BLOCKED)) if modes.size else 0.0
+        out["frac_replaced"] = float(np.mean(modes == MODE_REPLACED)) if modes.size else 0.0
+    out["n"] = n
+    return out
+
+
+def _run_options(run_dir: Path) -> dict[str, Any]:
+    """The trial function's settings of a run (as ``sasc.operators.trial`` reads them)."""
+    from sasc.study.storage import load_config
+
+    try:
+        config = dict(load_config(run_dir))
+    except (FileNotFoundError, ValueError):
+        return {}
+    opts = dict(config.pop("options", None) or {})
+    return {**config, **opts}
+
+
+def rollout(
+    env_key: str,
+    policy: Any,
+    *,
+    shared: bool,
+    seed: int,
+    options: dict[str, Any] | None = None,
+    max_time_s: float | None = None,
+) -> Episode:
+    """Flies one episode of pi_il (``shared=False``) or pi_il-sc (``shared=True``).
+
+    Args:
+        env_key: ``"open"``, ``"moving"`` or ``"passage"``.
+        policy: ``act(state) -> (2,)`` (Rust ``MlpPolicy`` or ``ILPolicy``).
+        shared: pass the policy's command through the shared-control allocator.
+        seed: reset seed.
+        options: the run's trial options (``env_kwargs``, ``shared_kwargs``, ``max_time_s``).
+        max_time_s: time limit; default the run's, else the study default.
+    """
+    from sasc.operators.trial import DEFAULT_MAX_TIME_S, fly, make_env
+
+    options = options or {}
+    limit = float(max_time_s or options.get("max_time_s") or DEFAULT_MAX_TIME_S)
+    env = make_env(env_key, "shared" if shared else "user", options)
+    try:
+        outcome, traj = fly(env, ILOperator(policy), int(seed), limit)
+    finally:
+        env.close()
+    return Episode(
+        env=env_key,
+        policy="pi_il_sc" if shared else "pi_il",
+        seed=int(seed),
+        outcome=outcome if outcome is not None else "timeout",
+        traj=traj,
+    )
+
+
+def start_seeds(demos: Demonstrations, n: int, seed: int) -> tuple[list[int], str]:
+    """Reset seeds: the demonstrations' (cycled), else fresh ones from ``seed``.
+
+    Returns:
+        The seeds and where they come from (``"demonstrations"`` or ``"fresh"``).
+    """
+    seeds = [t.seed for t in demos.trajectories if t.seed is not None]
+    if seeds:
+        return [seeds[i % len(seeds)] for i in range(n)], "demonstrations"
+    rng = np.random.default_rng(seed)
+    return [int(s) for s in rng.integers(0, 2**31 - 1, n)], "fresh"
+
+
+def find_policy(run_dir: Path, env_key: str) -> Path | None:
+    """``il/policy-<env>`` if trained, else ``il/policy-all``, else None (stems)."""
+    for name in (f"policy-{env_key}", "policy-all"):
+        stem = run_dir / "il" / name
+        if stem.with_suffix(".mlp.json").exists():
+            return stem
+    return None
+
+
+def evaluate_run(
+    run_dir: str | Path,
+    *,
+    episodes: int = 10,
+    seed: int = 0,
+    envs: list[str] | None = None,
+    progress: bool = True,
+    figures: bool = True,
+) -> Path:
+    """Rolls out pi_il and pi_il-sc in every env with demonstrations and a policy.
+
+    Writes ``run_dir/il/summary.json`` (``{"per_env": {env: {"pi_il": {...},
+    "pi_il_sc": {...}}}, "notes": ...}``), ``run_dir/il/episodes-<env>.npz``
+    (the reproduced paths) and, with ``figures``, ``run_dir/il/<env>.png``.
+
+    Args:
+        run_dir: the study run directory (with ``il/policy-*.mlp.json`` from
+            ``sasc il train``).
+        episodes: episodes per env and policy.
+        seed: seeds fresh start states when demonstrations carry no seed.
+        envs: restrict to these env keys.
+        progress: print one line per env and policy.
+        figures: write the figures.
+
+    Returns:
+        The path of ``summary.json``.
+    """
+    from sasc.imitation.export import load_mlp
+    from sasc.operators.trial import ENV_IDS
+
+    if episodes < 1:
+        raise InvalidArgumentError(f"episodes: expected >= 1, got {episodes}")
+    run_dir = Path(run_dir)
+    options = _run_options(run_dir)
+    per_env: dict[str, Any] = {}
+    all_eps: dict[str, list[Episode]] = {}
+    seed_notes = {}
+    for env_key in envs or list(ENV_IDS):
+        stem = find_policy(run_dir, env_key)
+        demos = load_demonstrations(run_dir, env=env_key)
+        if stem is None or len(demos.trajectories) == 0:
+            continue
+        policy = load_mlp(stem.with_suffix(".mlp.json"))
+        seeds, source = start_seeds(demos, episodes, seed)
+        seed_notes[env_key] = {"policy": stem.name, "seeds": source}
+        demo_paths = [t.states[:, :2] for t in demos.trajectories]
+        per_env[env_key] = {}
+        for pol in POLICIES:
+            eps = [
+                rollout(env_key, policy, shared=pol == "pi_il_sc", seed=s, options=options)
+                for s in seeds
+            ]
+            all_eps.setdefault(env_key, []).extend(eps)
+            per_env[env_key][pol] = summarise(eps, demo_paths)
+            if progress:
+                m = per_env[env_key][pol]
+                print(
+                    f"il eval: {env_key:8s} {pol:9s} success {m['success']:.2f} "
+                    f"crash_obstacle {m['crash_obstacle']:.2f} "
+                    f"path deviation {m['path_deviation_m']:.2f} m (n={m['n']})"
+                )
+    if not per_env:
+        raise InvalidArgumentError(
+            f"run_dir: no env of {run_dir} has both demonstrations and a trained policy "
+            "(run `sasc il train` first)"
+        )
+    out_dir = run_dir / "il"
+    out_dir.mkdir(exist_ok=True)
+    for env_key, eps in all_eps.items():
+        _save_episodes(out_dir / f"episodes-{env_key}.npz", eps)
+    summary = {
+        "per_env": per_env,
+        "notes": (
+            "pi_il: the learnt policy alone; pi_il_sc: its command u_il passed through the "
+            "same Sa-MDA allocator as the demonstrations (u_h replaced by u_il). "
+            "Outcome shares over n episodes (timeout = no outcome within the time limit); "
+            "min_clearance = mean over episodes of the smallest hull-obstacle clearance (m); "
+            "path_deviation_m = mean over episodes of the mean distance from the reproduced "
+            "path to the nearest demonstrated path. Label: operator command u_h. "
+            f"Per env: {json.dumps(seed_notes)}."
+        ),
+    }
+    path = out_dir / "summary.json"
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(summary, indent=2, default=_json_default))
+    tmp.replace(path)
+    if figures:
+        from sasc.imitation.figures import plot_env
+
+        for env_key, eps in all_eps.items():
+            plot_env(out_dir / f"{env_key}.png", env_key, load_demonstrations(run_dir, env=env_key),
+                     eps)  # fmt: skip
+    return path
+
+
+def _json_default(v):
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    raise TypeError(f"not JSON-able: {type(v).__name__}")
+
+
+def _save_episodes(path: Path, eps: list[Episode]) -> None:
+    arrays: dict[str, np.ndarray] = {}
+    for i, e in enumerate(eps):
+        arrays[f"{i:03d}_{e.policy}_states"] = e.traj["states"]
+        arrays[f"{i:03d}_{e.policy}_mode"] = e.traj["mode"]
+    arrays["outcomes"] = np.array([e.outcome for e in eps])
+    arrays["policies"] = np.array([e.policy for e in eps])
+    arrays["seeds"] = np.array([e.seed for e in eps])
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez_compressed(tmp, **arrays)
+    tmp.replace(path)
+
+
+__all__ = [
+    "Episode",
+    "ILOperator",
+    "allocator_violations",
+    "evaluate_run",
+    "find_policy",
+    "path_deviation",
+    "rollout",
+    "start_seeds",
+    "summarise",
+]

@@ -1,0 +1,105 @@
+"""Figures of the imitation results in the style of the paper's Figs. 6 and 7.
+
+Paths in the x-y plane: demonstrations under shared control (pi_sa-sc, blue),
+the learnt policy alone (pi_il, purple) and under shared control (pi_il-sc,
+pink), with the obstacles in black: static ones as circles, moving ones as the
+track of their centres over time. For the moving-obstacle env a second panel
+shows horizontal position over time (lander and obstacles), where the timing of
+the avoidance is visible.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from sasc.imitation.dataset import Demonstrations  # noqa: E402
+
+COLOURS = {"pi_sa_sc": "#1f5fbf", "pi_il": "#7b3fa0", "pi_il_sc": "#e75480", "pi_h": "#e0b000"}
+LABELS = {
+    "pi_sa_sc": r"$\pi_{sa-sc}$ demonstrations",
+    "pi_il": r"$\pi_{il}$",
+    "pi_il_sc": r"$\pi_{il-sc}$",
+    "pi_h": r"$\pi_h$",
+}
+ENV_TITLES = {"open": "Environment 1", "moving": "Environment 2", "passage": "Environment 3"}
+
+
+def _obstacles(ax, obstacles: np.ndarray, moving: bool) -> None:
+    """Static obstacles as circles; moving ones as their centre tracks."""
+    if obstacles.size == 0:
+        return
+    if moving:
+        for k in range(obstacles.shape[1]):
+            c = obstacles[:, k, :2]
+            ok = np.all(np.isfinite(c), axis=1)
+            ax.plot(c[ok, 0], c[ok, 1], ".", color="black", ms=1.5, alpha=0.4)
+        return
+    first = obstacles[0]
+    for cx, cy, r, *_ in first[np.all(np.isfinite(first[:, :3]), axis=1)]:
+        ax.add_patch(plt.Circle((cx, cy), r, color="black", alpha=0.85))
+
+
+def plot_env(path: str | Path, env_key: str, demos: Demonstrations, episodes: list) -> Path:
+    """Writes the figure of one environment.
+
+    Args:
+        path: PNG destination.
+        env_key: ``"open"``, ``"moving"`` or ``"passage"``.
+        demos: the demonstrations the policy was learnt from.
+        episodes: :class:`~sasc.imitation.evaluate.Episode` list (pi_il and pi_il_sc).
+
+    Returns:
+        The path written.
+    """
+    moving = env_key == "moving"
+    fig, axes = plt.subplots(1, 2 if moving else 1, figsize=(12 if moving else 7, 4.5))
+    axes = np.atleast_1d(axes)
+    ax = axes[0]
+    seen: set[str] = set()
+
+    def line(a, xs, ys, who, **kw):
+        a.plot(xs, ys, color=COLOURS[who], lw=1.0, alpha=0.8,
+               label=None if who in seen else LABELS[who], **kw)  # fmt: skip
+        seen.add(who)
+
+    for tr in demos.trajectories:
+        line(ax, tr.states[:, 0], tr.states[:, 1], "pi_sa_sc")
+    if demos.trajectories:
+        _obstacles(ax, demos.trajectories[0].obstacles, moving)
+    for e in episodes:
+        s = e.traj["states"]
+        line(ax, s[:, 0], s[:, 1], e.policy, ls="-" if e.policy == "pi_il_sc" else "--")
+        if e.outcome != "success":
+            ax.plot(s[-1, 0], s[-1, 1], "x", color=COLOURS[e.policy], ms=6)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{ENV_TITLES.get(env_key, env_key)}: paths (x = failed episode end)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="best", fontsize=8)
+    if moving:
+        ax2 = axes[1]
+        seen.clear()
+        for tr in demos.trajectories:
+            line(ax2, tr.t, tr.states[:, 0], "pi_sa_sc")
+            for k in range(tr.obstacles.shape[1]):
+                ax2.plot(tr.t, tr.obstacles[:, k, 0], ".", color="black", ms=1, alpha=0.3)
+        for e in episodes:
+            line(ax2, e.traj["t"], e.traj["states"][:, 0], e.policy)
+        ax2.set_xlabel("t (s)")
+        ax2.set_ylabel("x (m)")
+        ax2.set_title("horizontal position over time (black: obstacle centres)")
+        ax2.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+__all__ = ["plot_env"]
