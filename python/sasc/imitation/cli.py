@@ -71,6 +71,7 @@ def _eval(args: argparse.Namespace) -> int:
         seed=args.seed,
         envs=[args.env] if args.env else None,
         progress=not args.quiet,
+        max_time_s=args.max_time,
     )
     print(f"il eval: wrote {out}")
     return 0
@@ -104,6 +105,7 @@ def register(subparsers) -> None:
     ev.add_argument("--episodes", type=int, default=10, help="episodes per env and policy")
     ev.add_argument("--env", choices=ENVS, help="evaluate one environment only")
     ev.add_argument("--seed", type=int, default=0, help="seed of fresh start states")
+    ev.add_argument("--max-time", type=float, help="episode time limit in s (default: the run's)")
     ev.add_argument("--quiet", action="store_true")
     ev.set_defaults(func=_eval)
 

@@ -262,6 +262,7 @@ def evaluate_run(
     envs: list[str] | None = None,
     progress: bool = True,
     figures: bool = True,
+    max_time_s: float | None = None,
 ) -> Path:
     """Rolls out pi_il and pi_il-sc in every env with demonstrations and a policy.
 
@@ -277,6 +278,7 @@ def evaluate_run(
         envs: restrict to these env keys.
         progress: print one line per env and policy.
         figures: write the figures.
+        max_time_s: episode time limit (default: the run's, else the study default).
 
     Returns:
         The path of ``summary.json``.
@@ -303,7 +305,14 @@ def evaluate_run(
         per_env[env_key] = {}
         for pol in POLICIES:
             eps = [
-                rollout(env_key, policy, shared=pol == "pi_il_sc", seed=s, options=options)
+                rollout(
+                    env_key,
+                    policy,
+                    shared=pol == "pi_il_sc",
+                    seed=s,
+                    options=options,
+                    max_time_s=max_time_s,
+                )
                 for s in seeds
             ]
             all_eps.setdefault(env_key, []).extend(eps)

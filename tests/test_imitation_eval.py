@@ -1,0 +1,101 @@
+"""Evaluation of pi_il / pi_il-sc: path deviation, the allocator-consistency check,
+and (with the env and control rooms installed) rollouts in the real envs."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from sasc.imitation.evaluate import (
+    Episode,
+    allocator_violations,
+    path_deviation,
+    summarise,
+)
+
+
+def test_path_deviation_is_distance_to_nearest_demo():
+    x = np.linspace(0, 10, 50)
+    demo_low = np.stack([x, np.zeros_like(x)], 1)
+    demo_high = np.stack([x, np.full_like(x, 5.0)], 1)
+    rep = np.stack([x, np.full_like(x, 1.0)], 1)
+    assert path_deviation(rep, [demo_low, demo_high]) == pytest.approx(1.0)
+    assert path_deviation(demo_high, [demo_low, demo_high]) == pytest.approx(0.0)
+    # distance is to the polyline, not to its vertices
+    coarse = np.array([[0.0, 0.0], [10.0, 0.0]])
+    assert path_deviation(rep, [coarse]) == pytest.approx(1.0)
+    assert math.isnan(path_deviation(rep, []))
+    with pytest.raises(ValueError, match="path"):
+        path_deviation(np.zeros((3, 3)), [demo_low])
+
+
+def _traj(uh, ua, u, mode):
+    return {"u_h": np.array(uh, float), "u_a": np.array(ua, float), "u": np.array(u, float),
+            "mode": np.array(mode, np.int8)}  # fmt: skip
+
+
+def test_allocator_violations_detects_every_wrong_step():
+    uh = [[1.0, 0.5], [1.0, 0.5], [0.5, -1.0]]
+    ua = [[0.2, 0.1], [-1.0, -0.2], [0.3, 0.3]]
+    ok = _traj(uh, ua, [[1.0, 0.5], [0.0, 0.0], [0.3, 0.3]], [0, 1, 2])
+    assert allocator_violations(ok) == 0
+    # accepted but applied something else; blocked though <u_h, u_a> >= 0; replaced wrongly
+    cases = [
+        ([[0.5, 0.5], [0.0, 0.0], [0.3, 0.3]], [0, 1, 2]),
+        ([[0.0, 0.0], [0.0, 0.0], [0.3, 0.3]], [1, 1, 2]),
+        ([[1.0, 0.5], [0.0, 0.0], [0.5, -1.0]], [0, 1, 2]),
+    ]
+    for u, mode in cases:
+        assert allocator_violations(_traj(uh, ua, u, mode)) == 1, (u, mode)
+
+
+def test_summary_counts_outcomes():
+    s = np.zeros((5, 6))
+    s[:, 0] = np.arange(5)
+    base = {"states": s, "clearance": np.array([3.0, 2.0, 1.5, 2.0, 2.5]),
+            "u_h": np.zeros((4, 2)), "u_a": np.zeros((4, 2)), "u": np.zeros((4, 2)),
+            "mode": np.zeros(4, np.int8)}  # fmt: skip
+    eps = [Episode("passage", "pi_il_sc", i, o, dict(base))
+           for i, o in enumerate(["success", "success", "crash_obstacle", "timeout"])]  # fmt: skip
+    m = summarise(eps, [s[:, :2]])
+    assert m["n"] == 4 and m["success"] == 0.5 and m["crash_obstacle"] == 0.25
+    assert m["timeout"] == 0.25 and m["crash_ground"] == 0.0
+    assert m["min_clearance"] == 1.5 and m["path_deviation_m"] == 0.0
+    assert m["allocator_violations"] == 0
+    json.dumps(m)
+
+
+# -- with the env and control rooms ------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def small_policy():
+    pytest.importorskip("sasc.envs")
+    pytest.importorskip("sasc.control")
+    import tempfile
+
+    from sasc.imitation import TrainConfig, load_demonstrations, train_policy
+    from sasc.imitation.synthetic import write_run
+
+    with tempfile.TemporaryDirectory() as d:
+        demos = load_demonstrations(write_run(d, trials=3, steps=60))
+    return train_policy(demos, TrainConfig(epochs=5, seed=0), progress=False).policy
+
+
+@pytest.mark.parametrize("env_key", ["moving", "passage"])
+def test_pi_il_sc_applies_only_allocator_decisions(small_policy, env_key):
+    from sasc.imitation.evaluate import rollout
+    from sasc.imitation.export import to_rust
+
+    rust = to_rust(small_policy)
+    ep = rollout(env_key, rust, shared=True, seed=3, max_time_s=4.0)
+    tr = ep.traj
+    assert len(tr["mode"]) > 0
+    # the command in front of the allocator is pi_il's action at the recorded state
+    np.testing.assert_array_equal(tr["u_h"], small_policy.act_batch(tr["states"][:-1]))
+    assert allocator_violations(tr) == 0
+    # and without shared control pi_il's command is applied as is
+    ep2 = rollout(env_key, rust, shared=False, seed=3, max_time_s=2.0)
+    np.testing.assert_array_equal(ep2.traj["u"], np.clip(ep2.traj["u_h"], -1, 1))
