@@ -283,7 +283,7 @@ impl Mlp {
     /// Logits for a batch of states, flat row-major `(n, 6)` in,
     /// `(n, n_outputs)` out.
     pub fn logits_batch(&self, states: &[f64]) -> Result<Vec<f64>> {
-        if states.len() % STATE_DIM != 0 {
+        if !states.len().is_multiple_of(STATE_DIM) {
             return Err(SascError::arg(
                 "states",
                 format!("a multiple of {STATE_DIM} values (n, {STATE_DIM})"),

@@ -81,7 +81,8 @@ fn bad_states_are_argument_errors() {
 
 #[test]
 fn malformed_exports_are_format_errors() {
-    let cases: Vec<Box<dyn Fn(&mut serde_json::Value)>> = vec![
+    type Edit = Box<dyn Fn(&mut serde_json::Value)>;
+    let cases: Vec<Edit> = vec![
         Box::new(|v| v["format"] = "other".into()),
         Box::new(|v| v["version"] = 2.into()),
         Box::new(|v| v["head"] = "joint".into()),

@@ -1,7 +1,9 @@
 //! `sasc._sasc.MlpPolicy`: the Rust forward pass of a behaviour-cloned policy.
 
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use sasc_core::mlp::{Head, Mlp};
