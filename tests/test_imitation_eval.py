@@ -99,3 +99,36 @@ def test_pi_il_sc_applies_only_allocator_decisions(small_policy, env_key):
     # and without shared control pi_il's command is applied as is
     ep2 = rollout(env_key, rust, shared=False, seed=3, max_time_s=2.0)
     np.testing.assert_array_equal(ep2.traj["u"], np.clip(ep2.traj["u_h"], -1, 1))
+
+
+def test_cli_train_writes_policy_files(tmp_path):
+    from sasc.cli import main
+    from sasc.imitation import ILPolicy
+    from sasc.imitation.export import load_mlp
+    from sasc.imitation.synthetic import write_run
+
+    run = write_run(tmp_path / "run", trials=3, steps=50)
+    assert main(["il", "train", str(run), "--epochs", "3", "--seed", "1", "--quiet"]) == 0
+    stem = run / "il" / "policy-all"
+    pol = ILPolicy.load(stem)
+    rust = load_mlp(stem.with_suffix(".mlp.json"))
+    x = np.random.default_rng(0).normal(size=(20, 6))
+    np.testing.assert_allclose(rust.logits(x), pol.logits(x), atol=1e-5)
+    assert pol.metadata["config"]["seed"] == 1
+    assert main(["il", "train", str(run), "--env", "passage", "--quiet"]) == 2  # empty set
+
+
+def test_evaluate_run_writes_summary_and_figures(small_policy, tmp_path):
+    from sasc.imitation.evaluate import evaluate_run
+    from sasc.imitation.export import export_mlp
+    from sasc.imitation.synthetic import write_run
+
+    run = write_run(tmp_path / "run", trials=2, steps=40)
+    small_policy.save(run / "il" / "policy-open")
+    export_mlp(small_policy, run / "il" / "policy-open.mlp.json")
+    path = evaluate_run(run, episodes=1, progress=False, max_time_s=2.0)
+    summary = json.loads(path.read_text())
+    m = summary["per_env"]["open"]
+    assert set(m) == {"pi_il", "pi_il_sc"} and m["pi_il_sc"]["allocator_violations"] == 0
+    assert m["pi_il"]["n"] == 1 and np.isfinite(m["pi_il"]["path_deviation_m"])
+    assert (run / "il" / "open.png").stat().st_size > 0
