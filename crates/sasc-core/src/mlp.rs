@@ -36,6 +36,9 @@ use serde::Deserialize;
 use crate::error::{ensure_finite, Result, SascError};
 use crate::scene::{Action, State, ACTION_DIM, STATE_DIM};
 
+/// States per block of the batched forward pass.
+const BLOCK: usize = 16;
+
 /// Format tag of an exported network.
 pub const FORMAT: &str = "sasc-mlp";
 /// Version of the export format this module reads.
@@ -80,11 +83,29 @@ pub struct Dense {
 }
 
 impl Dense {
-    fn forward(&self, x: &[f64], y: &mut Vec<f64>, relu: bool) {
+    /// Forward pass for a block of `B` states stored feature-major: input
+    /// `x[i * B + s]` is feature `i` of state `s`, output likewise. The inner
+    /// loop runs over the `B` states with independent accumulators, so it
+    /// vectorises; each state's sum is accumulated in input order, whatever `B`
+    /// is, so a batch gives bit-identical logits to single calls.
+    fn forward_block<const B: usize>(&self, x: &[f64], y: &mut Vec<f64>, relu: bool) {
         y.clear();
-        for (row, b) in self.weight.chunks_exact(self.n_in).zip(&self.bias) {
-            let acc = b + dot(row, x);
-            y.push(if relu { acc.max(0.0) } else { acc });
+        y.resize(self.n_out * B, 0.0);
+        for ((row, bias), out) in self
+            .weight
+            .chunks_exact(self.n_in)
+            .zip(&self.bias)
+            .zip(y.chunks_exact_mut(B))
+        {
+            let mut acc = [*bias; B];
+            for (w, xi) in row.iter().zip(x.chunks_exact(B)) {
+                for s in 0..B {
+                    acc[s] += w * xi[s];
+                }
+            }
+            for s in 0..B {
+                out[s] = if relu { acc[s].max(0.0) } else { acc[s] };
+            }
         }
     }
 }
@@ -231,19 +252,25 @@ impl Mlp {
     /// Logits (pre-softmax) for one state. Errors if the state is not finite.
     pub fn logits(&self, state: &State) -> Result<Vec<f64>> {
         ensure_finite("state", state)?;
-        let mut a = Vec::new();
-        let mut b = Vec::new();
-        self.logits_into(state, &mut a, &mut b);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        self.logits_block::<1>(state, &mut a, &mut b);
         Ok(a)
     }
 
-    /// Forward pass with caller-owned scratch; the logits end up in `a`.
-    fn logits_into(&self, state: &State, a: &mut Vec<f64>, b: &mut Vec<f64>) {
+    /// Forward pass of `B` states (row-major in `states`, `B * 6` values) with
+    /// caller-owned scratch; the logits end up feature-major in `a`
+    /// (`a[o * B + s]`).
+    fn logits_block<const B: usize>(&self, states: &[f64], a: &mut Vec<f64>, b: &mut Vec<f64>) {
         a.clear();
-        a.extend((0..STATE_DIM).map(|i| (state[i] - self.mean[i]) / self.std[i]));
+        a.resize(STATE_DIM * B, 0.0);
+        for (s, row) in states.chunks_exact(STATE_DIM).enumerate() {
+            for i in 0..STATE_DIM {
+                a[i * B + s] = (row[i] - self.mean[i]) / self.std[i];
+            }
+        }
         let last = self.layers.len() - 1;
         for (i, layer) in self.layers.iter().enumerate() {
-            layer.forward(a, b, i < last);
+            layer.forward_block::<B>(a, b, i < last);
             std::mem::swap(a, b);
         }
     }
@@ -294,10 +321,18 @@ impl Mlp {
         let k = self.n_outputs();
         let mut out = Vec::with_capacity(states.len() / STATE_DIM * k);
         let (mut a, mut b) = (Vec::new(), Vec::new());
-        for row in states.chunks_exact(STATE_DIM) {
-            let s: State = row.try_into().expect("chunk of STATE_DIM");
-            self.logits_into(&s, &mut a, &mut b);
-            out.extend_from_slice(&a);
+        let mut block = [0.0; STATE_DIM * BLOCK];
+        for chunk in states.chunks(STATE_DIM * BLOCK) {
+            // The last block is padded with copies of its first state, then cut.
+            let n = chunk.len() / STATE_DIM;
+            block[..chunk.len()].copy_from_slice(chunk);
+            for s in n..BLOCK {
+                block.copy_within(0..STATE_DIM, s * STATE_DIM);
+            }
+            self.logits_block::<BLOCK>(&block, &mut a, &mut b);
+            for s in 0..n {
+                out.extend((0..k).map(|o| a[o * BLOCK + s]));
+            }
         }
         Ok(out)
     }
@@ -311,25 +346,6 @@ fn to_state(name: &str, v: &[f64]) -> Result<State> {
         )));
     }
     Ok(v.try_into().expect("checked length"))
-}
-
-/// Dot product with four independent accumulators, so that the compiler can
-/// keep several multiply-adds in flight (and vectorise) without fast-math.
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = a4
-        .remainder()
-        .iter()
-        .zip(b4.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    for (x, y) in a4.zip(b4) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 fn argmax(v: &[f64]) -> usize {
