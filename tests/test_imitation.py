@@ -159,6 +159,16 @@ def test_training_is_seeded(run_dir):
     assert all(torch.equal(sa[k], sb[k]) for k in sa)
 
 
+def test_joint_head_trains_and_round_trips(run_dir, tmp_path):
+    demos = load_demonstrations(run_dir, participant=0)
+    cfg = TrainConfig(seed=0, epochs=3, policy=PolicyConfig(head="joint"))
+    pol = train_policy(demos, cfg, progress=False).policy
+    assert pol.logits(demos.states[:4]).shape == (4, 25)
+    back = ILPolicy.load(pol.save(tmp_path / "joint")[0])
+    assert back.config.head == "joint"
+    np.testing.assert_array_equal(back.act_batch(demos.states), pol.act_batch(demos.states))
+
+
 def test_save_load_round_trip(trained, tmp_path):
     _, res = trained
     pt, js = res.policy.save(tmp_path / "policy-open")
