@@ -4,7 +4,8 @@ The file is the ``sasc-mlp`` JSON format documented in
 ``crates/sasc-core/src/mlp.rs``: normalisation, discretisation, head layout and
 every dense layer's weight (row-major ``(out, in)``, as torch stores it) and
 bias. The f32 weights are widened to f64 (exactly) and written with enough
-digits to read back bit for bit, so the Rust side sees exactly torch's numbers.
+digits to read back exactly (serde_json's default float parser may be off by
+one f64 ulp, far below the f32 precision of the weights).
 """
 
 from __future__ import annotations
