@@ -21,7 +21,6 @@ import time
 
 import numpy as np
 import torch
-
 from sasc.imitation import TrainConfig, load_demonstrations, train_policy
 from sasc.imitation.export import to_rust
 from sasc.imitation.synthetic import write_run
@@ -79,7 +78,10 @@ def main() -> None:
     print(f"rust MlpPolicy.act per call      {t_rust:9.2f} us   "
           f"x{t_torch / t_rust:.1f} vs torch act, x{t_raw / t_rust:.1f} vs raw module")  # fmt: skip
     print(f"torch batched (n={args.n})        {t_tb:9.3f} us/state")
-    print(f"rust act_batch (n={args.n})       {t_rb:9.3f} us/state   x{t_tb / t_rb:.1f} vs torch batched")  # fmt: skip
+    print(
+        f"rust act_batch (n={args.n})       {t_rb:9.3f} us/state   "
+        f"x{t_tb / t_rb:.1f} vs torch batched"
+    )
     print(f"rust act_batch vs torch per call x{t_torch / t_rb:.0f}")
 
 
