@@ -165,6 +165,8 @@ fn box2d_friction(own: f64) -> f32 {
 pub struct Lander {
     world: PhysicsWorld,
     hull: RigidBodyHandle,
+    /// The multibody (hull root + two legs); it holds the true velocities.
+    multibody: MultibodyIndex,
     /// Legs ordered [left (-x), right (+x)] when upright.
     legs: [RigidBodyHandle; 2],
     ground_y: f64,
@@ -264,12 +266,31 @@ impl Lander {
                 .motor_max_force(LEG_SPRING_TORQUE as f32);
             let mut joint: GenericJoint = joint.build().into();
             joint.local_frame2.rotation = Rotation::new(-rest as f32);
-            world.insert_multibody_joint(hull, leg, joint);
+            world
+                .insert_multibody_joint(hull, leg, joint)
+                .expect("a hull-leg joint forms no cycle");
             legs[slot] = leg;
         }
+        let multibody = world
+            .multibody_joints
+            .rigid_body_link(hull)
+            .expect("the hull is the multibody root")
+            .multibody;
+        // Initial velocities live in the multibody's generalized velocity
+        // (root: COM linear + angular; the two joint rates stay 0).
+        let mb = world
+            .multibody_joints
+            .get_multibody_mut(multibody)
+            .expect("multibody exists");
+        let mut g = mb.generalized_velocity_mut();
+        g.fill(0.0);
+        g[0] = vx as f32;
+        g[1] = vy as f32;
+        g[2] = om as f32;
         Lander {
             world,
             hull,
+            multibody,
             legs,
             ground_y,
             com_local,
@@ -282,14 +303,22 @@ impl Lander {
     pub fn state(&self) -> State {
         let b = &self.world.bodies[self.hull];
         let c = b.center_of_mass();
-        let lv = b.linvel();
+        // The rigid body's velocity is refreshed from the multibody only at
+        // the start of the next step; the root's generalized velocity is
+        // the hull's (COM linear, angular) velocity now.
+        let g = self
+            .world
+            .multibody_joints
+            .get_multibody(self.multibody)
+            .expect("multibody exists")
+            .generalized_velocity();
         [
             c.x as f64,
             c.y as f64,
             b.rotation().angle() as f64,
-            lv.x as f64,
-            lv.y as f64,
-            b.angvel() as f64,
+            g[0] as f64,
+            g[1] as f64,
+            g[2] as f64,
         ]
     }
 
@@ -321,15 +350,6 @@ impl Lander {
             let b = &self.world.bodies[h];
             let t = b.translation();
             ([t.x as f64, t.y as f64], b.rotation().angle() as f64)
-        })
-    }
-
-    /// Leg linear and angular velocities, [left, right].
-    pub fn leg_velocities(&self) -> [([f64; 2], f64); 2] {
-        self.legs.map(|h| {
-            let b = &self.world.bodies[h];
-            let l = b.linvel();
-            ([l.x as f64, l.y as f64], b.angvel() as f64)
         })
     }
 
@@ -374,7 +394,7 @@ impl Lander {
             .any(|p| p[1] <= self.ground_y + TOUCH_TOLERANCE)
     }
 
-    /// Applies the engines for one step exactly as Gymnasium's continuous
+    /// Applies the engines for the next step exactly as Gymnasium's continuous
     /// `step`: `action` already clipped to [-1, 1], `dispersion` in metres
     /// (Gymnasium's `uniform(-1, 1) / SCALE`, two draws). Returns the applied
     /// command `[main power in {0} U [0.5, 1], side power with sign]`.
@@ -391,7 +411,13 @@ impl Lander {
             let ox = tip.0 * (MAIN_ENGINE_Y_LOCATION / SCALE + 2.0 * d0) + side.0 * d1;
             let oy = -tip.1 * (MAIN_ENGINE_Y_LOCATION / SCALE + 2.0 * d0) - side.1 * d1;
             let p = main_power * m_power;
-            body.apply_impulse_at_point(v(-ox * p, -oy * p), v(pos[0] + ox, pos[1] + oy), true);
+            // Box2D's impulse J as a one-step force J * FPS: with one
+            // semi-implicit Euler step both change v by J / m before x moves.
+            body.add_force_at_point(
+                v(-ox * p * FPS, -oy * p * FPS),
+                v(pos[0] + ox, pos[1] + oy),
+                true,
+            );
             engine[0] = m_power;
         }
         if action[1].abs() > 0.5 {
@@ -405,7 +431,7 @@ impl Lander {
             let px = pos[0] + ox - tip.0 * 17.0 / SCALE;
             let py = pos[1] + oy + tip.1 * SIDE_ENGINE_HEIGHT / SCALE;
             let p = side_power * s_power;
-            body.apply_impulse_at_point(v(-ox * p, -oy * p), v(px, py), true);
+            body.add_force_at_point(v(-ox * p * FPS, -oy * p * FPS), v(px, py), true);
             engine[1] = direction * s_power;
         }
         engine
