@@ -1,7 +1,335 @@
-//! (placeholder until this binding is written)
+//! `LanderCore` (one episode) and `BatchLander` (N episodes, GIL released).
 
+use numpy::ndarray::Array2;
+use numpy::prelude::*;
+use numpy::{PyArray1, PyArray2, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+use sasc_core::batch::{BatchEnv, BatchStep};
+use sasc_core::env::{EnvConfig, LanderEnv};
+use sasc_core::layout::Layout;
+use sasc_core::{Circle, SascError};
 
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+use crate::error::IntoPyResult;
+
+fn shape_str(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        s => format!(
+            "({})",
+            s.iter()
+                .map(|d| d.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        ),
+    }
+}
+
+/// Reads a float64 array of exactly `shape` (copied), converting other
+/// dtypes/sequences through `numpy.asarray`; errors name the argument.
+fn read_f64(obj: &Bound<'_, PyAny>, name: &str, shape: &[usize]) -> PyResult<Vec<f64>> {
+    let arr: PyReadonlyArrayDyn<'_, f64> = match obj.extract() {
+        Ok(a) => a,
+        Err(_) => {
+            let np = obj.py().import("numpy")?;
+            let conv = np.call_method1("asarray", (obj, "float64")).map_err(|_| {
+                crate::error::to_py(SascError::arg(
+                    name,
+                    format!("a float array of shape {}", shape_str(shape)),
+                    format!(
+                        "{}",
+                        obj.get_type()
+                            .name()
+                            .map(|n| n.to_string())
+                            .unwrap_or_default()
+                    ),
+                ))
+            })?;
+            conv.extract()?
+        }
+    };
+    if arr.shape() != shape {
+        return Err(crate::error::to_py(SascError::arg(
+            name,
+            format!("shape {}", shape_str(shape)),
+            shape_str(arr.shape()),
+        )));
+    }
+    Ok(arr.as_array().iter().copied().collect())
+}
+
+fn circles_array<'py>(py: Python<'py>, cs: &[Circle]) -> Bound<'py, PyArray2<f64>> {
+    let mut a = Array2::<f64>::zeros((cs.len(), 5));
+    for (i, c) in cs.iter().enumerate() {
+        let row = [
+            c.center[0],
+            c.center[1],
+            c.radius,
+            c.velocity[0],
+            c.velocity[1],
+        ];
+        for (j, v) in row.iter().enumerate() {
+            a[[i, j]] = *v;
+        }
+    }
+    a.into_pyarray(py)
+}
+
+/// LanderCore(layout_json: str, config_json: str | None = None)
+///
+/// One lander episode in a layout (the Rust core of `sasc.envs.LanderEnv`).
+/// States are `[x, y, theta, vx, vy, omega]` of the hull's centre of mass.
+#[pyclass(module = "sasc._sasc")]
+pub struct LanderCore {
+    env: LanderEnv,
+}
+
+#[pymethods]
+impl LanderCore {
+    #[new]
+    #[pyo3(signature = (layout_json, config_json = None))]
+    fn new(layout_json: &str, config_json: Option<&str>) -> PyResult<Self> {
+        let layout = Layout::from_json(layout_json).py()?;
+        let cfg = EnvConfig::from_json(config_json).py()?;
+        Ok(LanderCore {
+            env: LanderEnv::new(layout, cfg).py()?,
+        })
+    }
+
+    /// reset(seed: int) -> ndarray (6,): start an episode drawn from `seed`.
+    fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.env.reset(seed))
+    }
+
+    /// reset_to(seed: int, state: ndarray (6,)) -> ndarray (6,): start at `state`.
+    fn reset_to<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: u64,
+        state: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let s = read_f64(state, "initial_state", &[6])?;
+        let s: [f64; 6] = s.try_into().expect("length checked");
+        Ok(PyArray1::from_slice(py, &self.env.reset_to(seed, &s).py()?))
+    }
+
+    /// step(action: ndarray (2,)) -> (state (6,), reward, outcome: str | None,
+    /// engine (2,), time, leg_contacts (bool, bool), clearance)
+    ///
+    /// Raises `InvalidArgumentError` (ValueError) for a wrong shape or
+    /// non-finite action (the env is left untouched) and `StateError` after
+    /// the episode ended.
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let a = read_f64(action, "action", &[2])?;
+        let r = self.env.step([a[0], a[1]]).py()?;
+        let lc = self.env.leg_contacts();
+        (
+            PyArray1::from_slice(py, &r.state),
+            r.reward,
+            r.outcome.map(|o| o.as_str()),
+            PyArray1::from_slice(py, &r.engine),
+            self.env.time(),
+            (lc[0], lc[1]),
+            self.env.clearance(),
+        )
+            .into_pyobject(py)
+    }
+
+    /// Current state (6,).
+    #[getter]
+    fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.env.state())
+    }
+
+    /// Seconds since the episode started.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.env.time()
+    }
+
+    /// Outcome name once the episode ended, else None.
+    #[getter]
+    fn outcome(&self) -> Option<&'static str> {
+        self.env.outcome().map(|o| o.as_str())
+    }
+
+    /// Engine command applied in the last step (2,).
+    #[getter]
+    fn engine<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.env.engine())
+    }
+
+    /// (left, right) leg ground contacts.
+    #[getter]
+    fn leg_contacts(&self) -> (bool, bool) {
+        let c = self.env.leg_contacts();
+        (c[0], c[1])
+    }
+
+    /// Hull-to-nearest-obstacle-surface distance (inf without obstacles).
+    #[getter]
+    fn clearance(&self) -> f64 {
+        self.env.clearance()
+    }
+
+    /// Obstacles now in the world, (k, 5): cx, cy, r, vx, vy.
+    fn obstacles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        circles_array(py, &self.env.obstacles())
+    }
+
+    /// dict(ground_y, bounds (4,), obstacles (k, 5)): what the safety autonomy sees.
+    fn safety_context<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let ctx = self.env.safety_context();
+        let d = PyDict::new(py);
+        d.set_item("ground_y", ctx.ground_y)?;
+        d.set_item("bounds", PyArray1::from_slice(py, &ctx.bounds))?;
+        d.set_item("obstacles", circles_array(py, &ctx.obstacles))?;
+        Ok(d)
+    }
+
+    /// The layout as JSON.
+    #[getter]
+    fn layout_json(&self) -> String {
+        self.env.layout().to_json()
+    }
+
+    /// Hull polygon in world coordinates (6, 2).
+    fn hull_polygon<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let p = self.env.lander().hull_world();
+        Array2::from_shape_vec((6, 2), p.iter().flatten().copied().collect())
+            .expect("6 x 2")
+            .into_pyarray(py)
+    }
+
+    /// Leg boxes' corners in world coordinates (2, 4, 2), [left, right].
+    fn leg_polygons<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let p = self.env.lander().legs_world();
+        let flat: Vec<f64> = p.iter().flatten().flatten().copied().collect();
+        Ok(PyArray1::from_vec(py, flat).reshape([2, 4, 2])?.into_any())
+    }
+
+    /// Hull origin (Box2D's body position) and angle: (x, y, angle).
+    fn hull_pose(&self) -> (f64, f64, f64) {
+        let (o, a) = self.env.lander().hull_origin();
+        (o[0], o[1], a)
+    }
+
+    /// Leg centres and angles (2, 3): x, y, angle, [left, right].
+    fn leg_poses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let p = self.env.lander().leg_poses();
+        let flat = vec![p[0].0[0], p[0].0[1], p[0].1, p[1].0[0], p[1].0[1], p[1].1];
+        Array2::from_shape_vec((2, 3), flat)
+            .expect("2 x 3")
+            .into_pyarray(py)
+    }
+
+    /// Total mass of hull and legs (kg).
+    #[getter]
+    fn total_mass(&self) -> f64 {
+        self.env.lander().total_mass()
+    }
+}
+
+/// BatchLander(layout_json: str, n: int, seed: int, config_json: str | None = None,
+/// max_steps: int = 0)
+///
+/// `n` independent episodes stepped together (GIL released, threads), with
+/// auto-reset: each env's next seed comes from its own stream derived from
+/// `seed`. `max_steps > 0` truncates episodes (a time limit).
+#[pyclass(module = "sasc._sasc")]
+pub struct BatchLander {
+    batch: BatchEnv,
+    out: BatchStep,
+    n: usize,
+}
+
+#[pymethods]
+impl BatchLander {
+    #[new]
+    #[pyo3(signature = (layout_json, n, seed, config_json = None, max_steps = 0))]
+    fn new(
+        layout_json: &str,
+        n: usize,
+        seed: u64,
+        config_json: Option<&str>,
+        max_steps: u64,
+    ) -> PyResult<Self> {
+        let layout = Layout::from_json(layout_json).py()?;
+        let cfg = EnvConfig::from_json(config_json).py()?;
+        let batch = BatchEnv::new(layout, cfg, n, seed, max_steps).py()?;
+        Ok(BatchLander {
+            batch,
+            out: BatchStep::new(n),
+            n,
+        })
+    }
+
+    /// Number of envs.
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.n
+    }
+
+    /// Worker threads (results do not depend on it).
+    fn set_threads(&mut self, threads: usize) {
+        self.batch.set_threads(threads);
+    }
+
+    /// reset(seed: int) -> ndarray (n, 6): re-seed every env's stream and reset all.
+    fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let mut s = vec![0.0; self.n * 6];
+        self.batch.reset(seed, &mut s).py()?;
+        Ok(Array2::from_shape_vec((self.n, 6), s)
+            .expect("n x 6")
+            .into_pyarray(py))
+    }
+
+    /// Current states (n, 6).
+    fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let mut s = vec![0.0; self.n * 6];
+        self.batch.states(&mut s).py()?;
+        Ok(Array2::from_shape_vec((self.n, 6), s)
+            .expect("n x 6")
+            .into_pyarray(py))
+    }
+
+    /// step(actions: ndarray (n, 2)) -> (states (n, 6), rewards (n,),
+    /// outcomes (n,) uint8, truncated (n,) bool, terminal_states (n, 6))
+    ///
+    /// Outcome codes: 0 flying, 1 success, 2 crash_ground, 3 crash_obstacle,
+    /// 4 out_of_bounds. `states` are after auto-reset; `terminal_states` hold
+    /// the last state of episodes that ended (else equal `states`).
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let acts = read_f64(actions, "actions", &[self.n, 2])?;
+        let (batch, out) = (&mut self.batch, &mut self.out);
+        py.detach(|| batch.step(&acts, out)).py()?;
+        let n = self.n;
+        let o = &self.out;
+        (
+            Array2::from_shape_vec((n, 6), o.states.clone())
+                .expect("n x 6")
+                .into_pyarray(py),
+            PyArray1::from_slice(py, &o.rewards),
+            PyArray1::from_slice(py, &o.outcomes),
+            PyArray1::from_slice(py, &o.truncated),
+            Array2::from_shape_vec((n, 6), o.terminal_states.clone())
+                .expect("n x 6")
+                .into_pyarray(py),
+        )
+            .into_pyobject(py)
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<LanderCore>()?;
+    m.add_class::<BatchLander>()?;
     Ok(())
 }
