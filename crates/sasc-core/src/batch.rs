@@ -44,11 +44,14 @@ impl BatchStep {
 struct Slot {
     env: LanderEnv,
     seeds: Rng,
+    /// Seed the current episode was reset with.
+    seed: u64,
 }
 
 impl Slot {
     fn next_seed(&mut self) -> u64 {
-        self.seeds.next_u64()
+        self.seed = self.seeds.next_u64();
+        self.seed
     }
 }
 
@@ -73,10 +76,16 @@ impl BatchEnv {
         }
         let mut slots = Vec::with_capacity(n);
         for i in 0..n {
-            let mut env = LanderEnv::new(layout.clone(), config.clone())?;
-            let mut seeds = Rng::new(derive_seed(seed, i as u64));
-            env.reset(seeds.next_u64());
-            slots.push(Slot { env, seeds });
+            let env = LanderEnv::new(layout.clone(), config.clone())?;
+            let seeds = Rng::new(derive_seed(seed, i as u64));
+            let mut slot = Slot {
+                env,
+                seeds,
+                seed: 0,
+            };
+            let s = slot.next_seed();
+            slot.env.reset(s);
+            slots.push(slot);
         }
         let threads = std::thread::available_parallelism().map_or(1, |p| p.get());
         Ok(BatchEnv {
@@ -124,6 +133,13 @@ impl BatchEnv {
             out.copy_from_slice(&slot.env.state());
         }
         Ok(())
+    }
+
+    /// The seed each env's current episode was reset with: a
+    /// [`LanderEnv`] reset with it and given the same actions follows the
+    /// same states bit for bit.
+    pub fn episode_seeds(&self) -> Vec<u64> {
+        self.slots.iter().map(|s| s.seed).collect()
     }
 
     /// The env at `i` (for inspection).

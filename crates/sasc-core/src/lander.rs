@@ -48,9 +48,13 @@ pub const SIDE_ENGINE_HEIGHT: f64 = 14.0;
 pub const SIDE_ENGINE_AWAY: f64 = 12.0;
 /// Main engine offset below the hull origin (px).
 pub const MAIN_ENGINE_Y_LOCATION: f64 = 4.0;
-/// Joint angle (magnitude) the leg motors hold the legs at: the limit they
-/// are pushed against in Gymnasium (0.9 - 0.5).
-pub const LEG_REST_ANGLE: f64 = 0.4;
+/// Leg angle relative to the hull (magnitude) the leg motors hold the legs
+/// at. Gymnasium's joint limit is 0.9 - 0.5 = 0.4, but Box2D measures joint
+/// angles from the bodies' angles at creation (the legs are created at
+/// +-0.05 rad), so the limit is a relative angle of 0.35.
+pub const LEG_REST_ANGLE: f64 = 0.35;
+/// Box2D's reference angle of the leg joints (leg creation angle, magnitude).
+pub const LEG_REFERENCE_ANGLE: f64 = 0.05;
 /// Hull density (kg/m^2).
 pub const HULL_DENSITY: f64 = 5.0;
 /// Leg density (kg/m^2).
@@ -203,8 +207,12 @@ impl Lander {
         let c = rot(th, com_local);
         let origin = [x - c[0], y - c[1]];
         let pts: Vec<Vector> = poly.iter().map(|p| v(p[0], p[1])).collect();
+        // The hull body's origin is its centre of mass (the collider is
+        // shifted by -com_local): rapier's multibody root rotates about the
+        // body origin, and Box2D rotates bodies about their centre of mass.
         let hull_collider = ColliderBuilder::convex_hull(&pts)
             .expect("the hull polygon is convex")
+            .translation(v(-com_local[0], -com_local[1]))
             .density(HULL_DENSITY as f32)
             .friction(box2d_friction(HULL_FRICTION))
             .friction_combine_rule(CoefficientCombineRule::Multiply)
@@ -212,7 +220,7 @@ impl Lander {
             .collision_groups(lander_groups());
         let (hull, _) = world.insert(
             RigidBodyBuilder::dynamic()
-                .translation(v(origin[0], origin[1]))
+                .translation(v(x, y))
                 .rotation(th as f32)
                 .linvel(v(vx, vy))
                 .angvel(om as f32)
@@ -245,18 +253,20 @@ impl Lander {
                     .restitution(0.0)
                     .collision_groups(lander_groups()),
             );
+            // Gymnasium's limits, as relative body angles (see LEG_REST_ANGLE).
             let (lo, hi) = if i < 0.0 {
                 (0.9 - 0.5, 0.9)
             } else {
                 (-0.9, -0.9 + 0.5)
             };
+            let (lo, hi) = (lo + i * LEG_REFERENCE_ANGLE, hi + i * LEG_REFERENCE_ANGLE);
             // Reduced-coordinate (multibody) joint: rapier's impulse-joint
             // motor does not hold against ground contact, the multibody
             // motor does. Its coordinate starts at 0, so the leg frame is
             // rotated by the rest angle and the limits shifted to match
-            // (Box2D's joint angle = rapier's angle + rest angle).
+            // (relative body angle = rapier's joint angle + rest angle).
             let joint = RevoluteJointBuilder::new()
-                .local_anchor1(v(0.0, 0.0))
+                .local_anchor1(v(-com_local[0], -com_local[1]))
                 .local_anchor2(v(anchor_leg[0], anchor_leg[1]))
                 .contacts_enabled(false)
                 .limits([(lo - rest) as f32, (hi - rest) as f32])
@@ -302,7 +312,7 @@ impl Lander {
     /// Hull state `[x, y, theta, vx, vy, omega]` of its centre of mass.
     pub fn state(&self) -> State {
         let b = &self.world.bodies[self.hull];
-        let c = b.center_of_mass();
+        let c = b.translation();
         // The rigid body's velocity is refreshed from the multibody only at
         // the start of the next step; the root's generalized velocity is
         // the hull's (COM linear, angular) velocity now.
@@ -341,7 +351,9 @@ impl Lander {
     pub fn hull_origin(&self) -> ([f64; 2], f64) {
         let b = &self.world.bodies[self.hull];
         let t = b.translation();
-        ([t.x as f64, t.y as f64], b.rotation().angle() as f64)
+        let a = b.rotation().angle() as f64;
+        let c = rot(a, self.com_local);
+        ([t.x as f64 - c[0], t.y as f64 - c[1]], a)
     }
 
     /// Leg body positions (box centres) and angles, [left, right].

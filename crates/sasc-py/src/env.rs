@@ -288,6 +288,12 @@ impl BatchLander {
             .into_pyarray(py))
     }
 
+    /// Seeds the envs' current episodes were reset with (n,) uint64: a
+    /// `LanderCore.reset(seed)` with the same actions gives the same states.
+    fn episode_seeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
+        PyArray1::from_vec(py, self.batch.episode_seeds())
+    }
+
     /// Current states (n, 6).
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let mut s = vec![0.0; self.n * 6];

@@ -1,0 +1,49 @@
+"""Gymnasium envs of the lander in the paper's three environments.
+
+Importing this package registers `sasc/LanderOpen-v0`,
+`sasc/LanderMovingObstacles-v0` and `sasc/LanderPassage-v0` (time limit
+3000 steps = 60 s).
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+from sasc.envs.lander import LanderEnv
+from sasc.envs.layout import PRESETS, Layout, Obstacle, Spawner, StartRegion, resolve_layout
+from sasc.envs.scripted import ScriptedPilot
+from sasc.envs.vector import OUTCOMES, LanderVectorEnv
+
+#: Episode length limit of the registered ids (steps at 50 Hz).
+MAX_EPISODE_STEPS = 3000
+
+#: Registered id per layout preset.
+ENV_IDS = {
+    "open": "sasc/LanderOpen-v0",
+    "moving": "sasc/LanderMovingObstacles-v0",
+    "passage": "sasc/LanderPassage-v0",
+}
+
+for _name, _id in ENV_IDS.items():
+    if _id not in gym.registry:
+        gym.register(
+            id=_id,
+            entry_point="sasc.envs.lander:LanderEnv",
+            kwargs={"layout": _name},
+            max_episode_steps=MAX_EPISODE_STEPS,
+        )
+
+__all__ = [
+    "ENV_IDS",
+    "MAX_EPISODE_STEPS",
+    "OUTCOMES",
+    "PRESETS",
+    "LanderEnv",
+    "LanderVectorEnv",
+    "Layout",
+    "Obstacle",
+    "ScriptedPilot",
+    "Spawner",
+    "StartRegion",
+    "resolve_layout",
+]

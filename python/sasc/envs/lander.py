@@ -1,0 +1,258 @@
+"""The Gymnasium env over the Rust lander core."""
+
+from __future__ import annotations
+
+import json
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from sasc import _sasc
+from sasc.envs.layout import Layout, resolve_layout
+from sasc.envs.render import Renderer
+
+FPS = 50
+
+
+class LanderEnv(gym.Env):
+    r"""
+    ## Description
+
+    A lunar lander that must cross a finish line, after the experimental
+    system of Broad, Murphey and Argall (safety-aware shared control). The
+    physics is a rapier2d rebuild of Gymnasium's Box2D `LunarLander`
+    (same hull polygon, legs on spring-motor joints, densities, engine
+    impulses and dispersion, gravity -10), in a larger world with one of the
+    paper's three layouts:
+
+    - `"open"` (Env 1): ground only;
+    - `"moving"` (Env 2): circular obstacles crossing horizontally at the
+      lander's height, one at a time;
+    - `"passage"` (Env 3): two static circles leaving a narrow gap.
+
+    Custom worlds: pass a :class:`sasc.envs.Layout`.
+
+    ## Action Space
+
+    `Box(-1, 1, (2,), float32)`: `[main, side]` with Gymnasium's continuous
+    mapping. The main engine fires for `main > 0` at power `(main + 1) / 2`
+    in [0.5, 1]; the side engines fire for `|side| > 0.5` at power `|side|`,
+    pushing towards +x and turning clockwise for `side > 0`. Wrong-shaped or
+    non-finite actions raise `ValueError` and leave the env untouched.
+
+    ## Observation Space
+
+    `Box(6,) float32`: the physical state `[x, y, theta, vx, vy, omega]` of the
+    hull's centre of mass in metres, radians and seconds (`theta = 0` is
+    upright, counter-clockwise positive). Position bounds are the world
+    bounds with a 20 m margin; velocity bounds are +-1e4.
+
+    ## Rewards
+
+    Shaped like Gymnasium's: the change of
+    `-100 * (finish_x - x) / (finish_x - x_min) - 10 * |theta|`, minus fuel
+    (0.3 per step of full main engine, 0.03 of side engine); the terminal
+    step gives +100 for success and -100 for a crash or leaving the world.
+
+    ## Starting State
+
+    At rest and upright at a uniform point of the layout's start region,
+    then pushed by Gymnasium's random initial force (uniform +-1000 N per axis
+    for one step). `reset(options={"initial_state": s})` starts exactly at
+    `s` instead.
+
+    ## Episode End
+
+    Terminated when the hull crosses the finish line (`"success"`), the hull
+    touches the ground (`"crash_ground"`; the legs may touch), any part of
+    the lander touches an obstacle (`"crash_obstacle"`), or the hull's centre
+    leaves the world bounds (`"out_of_bounds"`). The registered ids truncate
+    at 3000 steps (60 s).
+
+    ## Info
+
+    Every `reset` and `step`: `outcome` (None or str), `time` (s),
+    `obstacles` ((k, 5): cx, cy, r, vx, vy), `nearest_obstacle` ((5,) or None),
+    `clearance` (hull to nearest obstacle surface, inf if none),
+    `leg_contacts` (left, right), `engine` (applied `[main, side]`),
+    `safety_context` (`ground_y`, `bounds`, `obstacles`), `finish_x`, `layout`.
+
+    ## Arguments
+
+    ```python
+    >>> import gymnasium as gym, sasc.envs
+    >>> env = gym.make("sasc/LanderPassage-v0", render_mode="rgb_array")
+    ```
+
+    * `layout`: preset name or :class:`sasc.envs.Layout`.
+    * `render_mode`: `None`, `"rgb_array"` or `"human"`.
+    * `config`: optional dict overriding the physics/reward config, e.g.
+      `{"physics": {"dispersion": False, "enable_wind": True}}`.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": FPS}
+
+    def __init__(
+        self,
+        layout: str | Layout = "open",
+        render_mode: str | None = None,
+        config: dict[str, Any] | None = None,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode: expected one of {self.metadata['render_modes']} or None, "
+                f"got {render_mode!r}"
+            )
+        self.layout = resolve_layout(layout)
+        self.config = dict(config or {})
+        self._core = _sasc.LanderCore(
+            self.layout.to_json(), json.dumps(self.config) if config else None
+        )
+        x0, x1, y0, y1 = self.layout.bounds
+        low = np.array([x0 - 20, y0 - 20, -3.1416, -1e4, -1e4, -1e4], dtype=np.float32)
+        high = np.array([x1 + 20, y1 + 20, 3.1416, 1e4, 1e4, 1e4], dtype=np.float32)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+        self.render_mode = render_mode
+        self.finish_x = float(self.layout.finish_x)
+        self._bounds = np.array(self.layout.bounds, dtype=np.float64)
+        self._ground_y = float(self.layout.ground_y)
+        self._has_obstacles = bool(self.layout.obstacles) or self.layout.spawner is not None
+        self._renderer: Renderer | None = None
+        self._window = None
+        self._clock = None
+
+    @property
+    def core(self) -> _sasc.LanderCore:
+        """The Rust core (for renderers, tests and the safety autonomy)."""
+        return self._core
+
+    def _info(
+        self,
+        outcome: str | None,
+        time: float,
+        engine: np.ndarray,
+        leg_contacts: tuple[bool, bool],
+        clearance: float,
+        state: np.ndarray,
+    ) -> dict[str, Any]:
+        # Fresh arrays every call: users keep infos (Gymnasium's checker
+        # rejects infos sharing data).
+        obstacles = self._core.obstacles() if self._has_obstacles else np.zeros((0, 5))
+        nearest = None
+        if len(obstacles):
+            d = np.hypot(obstacles[:, 0] - state[0], obstacles[:, 1] - state[1]) - obstacles[:, 2]
+            nearest = obstacles[int(np.argmin(d))]
+        return {
+            "outcome": outcome,
+            "time": time,
+            "obstacles": obstacles,
+            "nearest_obstacle": nearest,
+            "clearance": clearance,
+            "leg_contacts": leg_contacts,
+            "engine": engine,
+            "safety_context": {
+                "ground_y": self._ground_y,
+                "bounds": self._bounds.copy(),
+                "obstacles": obstacles,
+            },
+            "finish_x": self.finish_x,
+            "layout": self.layout.name,
+        }
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Starts an episode.
+
+        Args:
+            seed: Seeds `self.np_random`, from which the Rust seed is drawn.
+            options: May hold `initial_state` (6 floats) to start exactly there.
+
+        Returns:
+            `(observation, info)`.
+        """
+        super().reset(seed=seed)
+        rust_seed = int(self.np_random.integers(0, 2**63 - 1))
+        if options and options.get("initial_state") is not None:
+            state = self._core.reset_to(
+                rust_seed, np.asarray(options["initial_state"], dtype=np.float64)
+            )
+        else:
+            state = self._core.reset(rust_seed)
+        info = self._info(
+            None, 0.0, np.zeros(2), self._core.leg_contacts, self._core.clearance, state
+        )
+        if self.render_mode == "human":
+            self.render()
+        return state.astype(np.float32), info
+
+    def step(
+        self, action: np.ndarray
+    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Advances 1/50 s.
+
+        Args:
+            action: `[main, side]`, shape (2,).
+
+        Returns:
+            `(observation, reward, terminated, truncated, info)`.
+
+        Raises:
+            ValueError: `action` has the wrong shape or non-finite values.
+            sasc.errors.StateError: the episode already ended.
+        """
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"action: expected a float array of shape (2,), got {action!r}") from e
+        if a.shape != (2,):
+            raise ValueError(f"action: expected shape (2,), got {a.shape}")
+        state, reward, outcome, engine, time, legs, clearance = self._core.step(a)
+        info = self._info(outcome, time, engine, legs, clearance, state)
+        if self.render_mode == "human":
+            self.render()
+        return state.astype(np.float32), reward, outcome is not None, False, info
+
+    def _scene(self) -> dict[str, Any]:
+        return {
+            "hull": self._core.hull_polygon(),
+            "legs": self._core.leg_polygons(),
+            "obstacles": self._core.obstacles(),
+            "engine": self._core.engine,
+            "hull_pose": self._core.hull_pose(),
+        }
+
+    def render(self) -> np.ndarray | None:
+        """An RGB frame (`rgb_array`) or a window update (`human`)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
+            return None
+        if self._renderer is None:
+            lay = self.layout
+            self._renderer = Renderer(lay.bounds, lay.ground_y, lay.finish_x, (lay.start.x, lay.start.y))
+        frame = self._renderer.frame(self._scene())
+        if self.render_mode == "rgb_array":
+            return frame
+        import pygame
+
+        if self._window is None:
+            pygame.display.init()
+            self._window = pygame.display.set_mode((frame.shape[1], frame.shape[0]))
+            self._clock = pygame.time.Clock()
+        surf = pygame.surfarray.make_surface(frame.swapaxes(0, 1))
+        self._window.blit(surf, (0, 0))
+        pygame.event.pump()
+        pygame.display.flip()
+        self._clock.tick(self.metadata["render_fps"])
+        return None
+
+    def close(self) -> None:
+        """Closes the window, if any (safe to call twice)."""
+        if self._window is not None:
+            import pygame
+
+            pygame.display.quit()
+            self._window = None
