@@ -10,9 +10,8 @@ import warnings
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
-
 import sasc.envs
+from gymnasium.utils.env_checker import check_env
 from sasc import _sasc
 from sasc.envs import ENV_IDS, LanderEnv, LanderVectorEnv, Layout, Obstacle, StartRegion
 from sasc.errors import InvalidArgumentError, LayoutError, StateError
@@ -52,8 +51,18 @@ def test_info_keys_and_types():
     env = LanderEnv(layout="moving")
     obs, info = env.reset(seed=0)
     assert obs.dtype == np.float32 and obs.shape == (6,)
-    keys = {"outcome", "time", "obstacles", "nearest_obstacle", "clearance", "leg_contacts",
-            "engine", "safety_context", "finish_x", "layout"}
+    keys = {
+        "outcome",
+        "time",
+        "obstacles",
+        "nearest_obstacle",
+        "clearance",
+        "leg_contacts",
+        "engine",
+        "safety_context",
+        "finish_x",
+        "layout",
+    }
     assert keys <= set(info)
     obs, r, term, trunc, info = env.step(np.array([1.0, 0.7], dtype=np.float32))
     assert keys <= set(info)
@@ -122,8 +131,8 @@ def test_batch_equals_single_env_stepping_and_is_thread_independent():
         b = _sasc.BatchLander(layout, n, 9, None, 100)
         b.set_threads(threads)
         runs.append([b.step(a) for a in actions])
-    for s1, s2 in zip(*runs):
-        for x, y in zip(s1, s2):
+    for s1, s2 in zip(*runs, strict=True):
+        for x, y in zip(s1, s2, strict=True):
             np.testing.assert_array_equal(x, y)
     # Same seeds through single cores: BatchLander's env i with seed s equals
     # a LanderCore reset with the same seed -- compare via the first reset.
@@ -150,7 +159,7 @@ def test_batch_envs_equal_single_cores_with_the_same_seeds():
     b = _sasc.BatchLander(layout, n, 123)
     seeds = b.episode_seeds()
     cores = [_sasc.LanderCore(layout) for _ in range(n)]
-    states = np.array([c.reset(int(s)) for c, s in zip(cores, seeds)])
+    states = np.array([c.reset(int(s)) for c, s in zip(cores, seeds, strict=True)])
     np.testing.assert_array_equal(states, b.states())
     rng = np.random.default_rng(1)
     live = np.ones(n, dtype=bool)

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from sasc import _sasc
 
 gym = pytest.importorskip("gymnasium")
@@ -39,7 +38,7 @@ def _fly_box2d(core: _sasc.LanderCore, actions: np.ndarray) -> np.ndarray:
         env.lander.angularVelocity = 0.0
         # Gymnasium's legs[0] is the +x leg (i = -1), ours is [left, right].
         poses = core.leg_poses()
-        for leg, (x, y, a) in zip(env.legs, (poses[1], poses[0])):
+        for leg, (x, y, a) in zip(env.legs, (poses[1], poses[0]), strict=True):
             leg.position = (float(x), float(y))
             leg.angle = float(a)
             leg.linearVelocity = (0.0, 0.0)
@@ -76,8 +75,10 @@ def test_trajectories_agree_with_box2d_for_two_seconds():
     err = np.abs(ours - ref)
     pos = np.hypot(err[:, 0], err[:, 1])
     # Agreement after 1 s and 2 s (100 steps): position (m), angle (rad).
-    print(f"max |dpos| 1 s {pos[:50].max():.4f} m, 2 s {pos.max():.4f} m; "
-          f"max |dtheta| {err[:, 2].max():.4f} rad; max |dv| {err[:, 3:5].max():.4f} m/s")
+    print(
+        f"max |dpos| 1 s {pos[:50].max():.4f} m, 2 s {pos.max():.4f} m; "
+        f"max |dtheta| {err[:, 2].max():.4f} rad; max |dv| {err[:, 3:5].max():.4f} m/s"
+    )
     # Measured: 2.5 mm after 1 s, 0.14 m after 2 s (the tilt differs by
     # ~0.3% per side-engine step and the main engine turns tilt into drift).
     assert pos[:50].max() < 0.01

@@ -6,7 +6,6 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-
 import sasc.envs  # noqa: F401  (registers the ids)
 from sasc.envs import ScriptedPilot
 

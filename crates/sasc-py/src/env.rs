@@ -36,13 +36,9 @@ fn read_f64(obj: &Bound<'_, PyAny>, name: &str, shape: &[usize]) -> PyResult<Vec
                 crate::error::to_py(SascError::arg(
                     name,
                     format!("a float array of shape {}", shape_str(shape)),
-                    format!(
-                        "{}",
-                        obj.get_type()
-                            .name()
-                            .map(|n| n.to_string())
-                            .unwrap_or_default()
-                    ),
+                    obj.repr()
+                        .map(|r| r.to_string())
+                        .unwrap_or_else(|_| "an unconvertible object".to_string()),
                 ))
             })?;
             conv.extract()?
@@ -114,8 +110,11 @@ impl LanderCore {
     }
 
     /// step(action: ndarray (2,)) -> (state (6,), reward, outcome: str | None,
-    /// engine (2,), time, leg_contacts (bool, bool), clearance)
+    /// engine (2,), time, leg_contacts (bool, bool), clearance, obstacles (k, 5),
+    /// nearest_obstacle (5,) | None)
     ///
+    /// Everything the Python env's `info` needs in one call. The nearest
+    /// obstacle is the one whose surface is closest to the hull's centre.
     /// Raises `InvalidArgumentError` (ValueError) for a wrong shape or
     /// non-finite action (the env is left untouched) and `StateError` after
     /// the episode ended.
@@ -127,6 +126,23 @@ impl LanderCore {
         let a = read_f64(action, "action", &[2])?;
         let r = self.env.step([a[0], a[1]]).py()?;
         let lc = self.env.leg_contacts();
+        let obstacles = self.env.obstacles();
+        let nearest = self
+            .env
+            .safety_context()
+            .nearest_obstacle([r.state[0], r.state[1]], 0.0)
+            .map(|(c, _)| {
+                PyArray1::from_slice(
+                    py,
+                    &[
+                        c.center[0],
+                        c.center[1],
+                        c.radius,
+                        c.velocity[0],
+                        c.velocity[1],
+                    ],
+                )
+            });
         (
             PyArray1::from_slice(py, &r.state),
             r.reward,
@@ -135,6 +151,8 @@ impl LanderCore {
             self.env.time(),
             (lc[0], lc[1]),
             self.env.clearance(),
+            circles_array(py, &obstacles),
+            nearest,
         )
             .into_pyobject(py)
     }

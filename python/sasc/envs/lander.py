@@ -119,7 +119,6 @@ class LanderEnv(gym.Env):
         self.finish_x = float(self.layout.finish_x)
         self._bounds = np.array(self.layout.bounds, dtype=np.float64)
         self._ground_y = float(self.layout.ground_y)
-        self._has_obstacles = bool(self.layout.obstacles) or self.layout.spawner is not None
         self._renderer: Renderer | None = None
         self._window = None
         self._clock = None
@@ -136,15 +135,11 @@ class LanderEnv(gym.Env):
         engine: np.ndarray,
         leg_contacts: tuple[bool, bool],
         clearance: float,
-        state: np.ndarray,
+        obstacles: np.ndarray,
+        nearest: np.ndarray | None,
     ) -> dict[str, Any]:
         # Fresh arrays every call: users keep infos (Gymnasium's checker
         # rejects infos sharing data).
-        obstacles = self._core.obstacles() if self._has_obstacles else np.zeros((0, 5))
-        nearest = None
-        if len(obstacles):
-            d = np.hypot(obstacles[:, 0] - state[0], obstacles[:, 1] - state[1]) - obstacles[:, 2]
-            nearest = obstacles[int(np.argmin(d))]
         return {
             "outcome": outcome,
             "time": time,
@@ -156,7 +151,7 @@ class LanderEnv(gym.Env):
             "safety_context": {
                 "ground_y": self._ground_y,
                 "bounds": self._bounds.copy(),
-                "obstacles": obstacles,
+                "obstacles": obstacles.copy(),
             },
             "finish_x": self.finish_x,
             "layout": self.layout.name,
@@ -182,16 +177,25 @@ class LanderEnv(gym.Env):
             )
         else:
             state = self._core.reset(rust_seed)
+        obstacles = self._core.obstacles()
+        nearest = None
+        if len(obstacles):
+            d = np.hypot(obstacles[:, 0] - state[0], obstacles[:, 1] - state[1]) - obstacles[:, 2]
+            nearest = obstacles[int(np.argmin(d))].copy()
         info = self._info(
-            None, 0.0, np.zeros(2), self._core.leg_contacts, self._core.clearance, state
+            None,
+            0.0,
+            np.zeros(2),
+            self._core.leg_contacts,
+            self._core.clearance,
+            obstacles,
+            nearest,
         )
         if self.render_mode == "human":
             self.render()
         return state.astype(np.float32), info
 
-    def step(
-        self, action: np.ndarray
-    ) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Advances 1/50 s.
 
         Args:
@@ -210,8 +214,10 @@ class LanderEnv(gym.Env):
             raise ValueError(f"action: expected a float array of shape (2,), got {action!r}") from e
         if a.shape != (2,):
             raise ValueError(f"action: expected shape (2,), got {a.shape}")
-        state, reward, outcome, engine, time, legs, clearance = self._core.step(a)
-        info = self._info(outcome, time, engine, legs, clearance, state)
+        state, reward, outcome, engine, time, legs, clearance, obstacles, nearest = self._core.step(
+            a
+        )
+        info = self._info(outcome, time, engine, legs, clearance, obstacles, nearest)
         if self.render_mode == "human":
             self.render()
         return state.astype(np.float32), reward, outcome is not None, False, info
@@ -232,7 +238,9 @@ class LanderEnv(gym.Env):
             return None
         if self._renderer is None:
             lay = self.layout
-            self._renderer = Renderer(lay.bounds, lay.ground_y, lay.finish_x, (lay.start.x, lay.start.y))
+            self._renderer = Renderer(
+                lay.bounds, lay.ground_y, lay.finish_x, (lay.start.x, lay.start.y)
+            )
         frame = self._renderer.frame(self._scene())
         if self.render_mode == "rgb_array":
             return frame

@@ -104,5 +104,7 @@ class Renderer:
             d.polygon(flame, fill=FLAME)
         for leg in np.asarray(scene["legs"]):
             d.polygon([self.to_px(x, y) for x, y in leg], fill=LEG, outline=HULL_EDGE)
-        d.polygon([self.to_px(x, y) for x, y in np.asarray(scene["hull"])], fill=HULL, outline=HULL_EDGE)
+        d.polygon(
+            [self.to_px(x, y) for x, y in np.asarray(scene["hull"])], fill=HULL, outline=HULL_EDGE
+        )
         return np.asarray(img, dtype=np.uint8)

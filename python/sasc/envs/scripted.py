@@ -28,7 +28,9 @@ class ScriptedPilot:
 
     def __init__(self, height: float = 8.0, speed: float = 1.6, dodge: bool = True) -> None:
         if not (np.isfinite(height) and np.isfinite(speed)) or speed <= 0:
-            raise ValueError(f"height, speed: expected finite values with speed > 0, got {height}, {speed}")
+            raise ValueError(
+                f"height, speed: expected finite values with speed > 0, got {height}, {speed}"
+            )
         self.height = float(height)
         self.speed = float(speed)
         self.dodge = dodge
@@ -39,7 +41,9 @@ class ScriptedPilot:
         if not self.dodge:
             return y_target
         x, y = float(obs[0]), float(obs[1])
-        for cx, cy, r, vx, _vy in np.asarray(info.get("obstacles", np.zeros((0, 5)))).reshape(-1, 5):
+        for cx, cy, r, vx, _vy in np.asarray(info.get("obstacles", np.zeros((0, 5)))).reshape(
+            -1, 5
+        ):
             approaching = vx != 0.0 and (cx - x) * vx < 0
             if approaching and abs(cx - x) < r + 12.0:
                 margin = r + 2.0

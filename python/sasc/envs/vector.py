@@ -55,7 +55,9 @@ class LanderVectorEnv(VectorEnv):
         high = np.array([x1 + 20, y1 + 20, 3.1416, 1e4, 1e4, 1e4], dtype=np.float32)
         self.single_observation_space = spaces.Box(low, high, dtype=np.float32)
         self.single_action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
-        self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, self.num_envs)
+        self.observation_space = gym.vector.utils.batch_space(
+            self.single_observation_space, self.num_envs
+        )
         self.action_space = gym.vector.utils.batch_space(self.single_action_space, self.num_envs)
         self.render_mode = None
 
