@@ -14,6 +14,8 @@ from sasc.errors import (
 
 __version__ = "0.1.0"
 
+import sasc.envs  # noqa: E402,F401  (registers the sasc/Lander*-v0 gym ids)
+
 __all__ = [
     "FitError",
     "InvalidArgumentError",
