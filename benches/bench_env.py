@@ -16,7 +16,6 @@ import time
 
 import gymnasium as gym
 import numpy as np
-
 from sasc import _sasc
 from sasc.envs import LanderEnv
 
@@ -47,7 +46,11 @@ def main() -> None:
         k[0] = (k[0] + 1) % len(acts)
         return acts[k[0]]
 
-    box = gym.make("LunarLanderContinuous-v3").unwrapped if "LunarLanderContinuous-v3" in gym.registry else gym.make("LunarLander-v3", continuous=True).unwrapped
+    box_id = "LunarLanderContinuous-v3"
+    if box_id in gym.registry:
+        box = gym.make(box_id).unwrapped
+    else:  # gymnasium >= 1.0 spells it LunarLander-v3(continuous=True)
+        box = gym.make("LunarLander-v3", continuous=True).unwrapped
     box.reset(seed=0)
     r_box = rate(lambda: box.step(next_action())[2], lambda: box.reset(), args.seconds)
 
@@ -71,24 +74,33 @@ def main() -> None:
     r_core = rate(core_step, core_reset, args.seconds)
 
     print(f"Gymnasium Box2D LunarLanderContinuous unwrapped step: {r_box:12,.0f} steps/s")
-    print(f"sasc LanderEnv.step (unwrapped, Python API):          {r_env:12,.0f} steps/s"
-          f"  ({r_env / r_box:.1f}x Box2D)")
-    print(f"sasc LanderCore.step (binding only):                   {r_core:12,.0f} steps/s"
-          f"  ({r_core / r_box:.1f}x Box2D)")
+    print(
+        f"sasc LanderEnv.step (unwrapped, Python API):          {r_env:12,.0f} steps/s"
+        f"  ({r_env / r_box:.1f}x Box2D)"
+    )
+    print(
+        f"sasc LanderCore.step (binding only):                   {r_core:12,.0f} steps/s"
+        f"  ({r_core / r_box:.1f}x Box2D)"
+    )
     for n in (64, 256, 1024):
-        b = _sasc.BatchLander(_sasc.preset_layout("moving"), n, 0, None, 3000)
-        batch_acts = rng.uniform(-1, 1, (16, n, 2))
-        j = [0]
+        r_b = batch_rate(n, rng.uniform(-1, 1, (16, n, 2)), args.seconds)
+        print(
+            f"sasc BatchLander.step N={n:5d}:                        {r_b:12,.0f} env-steps/s"
+            f"  ({r_b / r_box:.0f}x Box2D)"
+        )
 
-        def bstep():
-            j[0] = (j[0] + 1) % 16
-            b.step(batch_acts[j[0]])
-            return False
 
-        r_b = rate(bstep, lambda: None, args.seconds, per_call=n) / 100 * 1
-        # rate() counts 100 calls per inner loop; per_call scales to env-steps.
-        print(f"sasc BatchLander.step N={n:5d}:                        {r_b * 100:12,.0f} env-steps/s"
-              f"  ({r_b * 100 / r_box:.0f}x Box2D)")
+def batch_rate(n: int, actions: np.ndarray, seconds: float) -> float:
+    """Env-steps per second of `BatchLander.step` with `n` envs."""
+    b = _sasc.BatchLander(_sasc.preset_layout("moving"), n, 0, None, 3000)
+    j = [0]
+
+    def step() -> bool:
+        j[0] = (j[0] + 1) % len(actions)
+        b.step(actions[j[0]])
+        return False
+
+    return rate(step, lambda: None, seconds, per_call=n)
 
 
 if __name__ == "__main__":
