@@ -73,7 +73,6 @@ def test_summary_counts_outcomes():
 @pytest.fixture(scope="module")
 def small_policy():
     pytest.importorskip("sasc.envs")
-    pytest.importorskip("sasc.control")
     import tempfile
 
     from sasc.imitation import TrainConfig, load_demonstrations, train_policy
@@ -86,6 +85,7 @@ def small_policy():
 
 @pytest.mark.parametrize("env_key", ["moving", "passage"])
 def test_pi_il_sc_applies_only_allocator_decisions(small_policy, env_key):
+    pytest.importorskip("sasc.control")
     from sasc.imitation.evaluate import rollout
     from sasc.imitation.export import to_rust
 
@@ -96,9 +96,20 @@ def test_pi_il_sc_applies_only_allocator_decisions(small_policy, env_key):
     # the command in front of the allocator is pi_il's action at the recorded state
     np.testing.assert_array_equal(tr["u_h"], small_policy.act_batch(tr["states"][:-1]))
     assert allocator_violations(tr) == 0
-    # and without shared control pi_il's command is applied as is
-    ep2 = rollout(env_key, rust, shared=False, seed=3, max_time_s=2.0)
-    np.testing.assert_array_equal(ep2.traj["u"], np.clip(ep2.traj["u_h"], -1, 1))
+
+
+@pytest.mark.parametrize("env_key", ["open", "moving", "passage"])
+def test_pi_il_alone_flies_the_real_env(small_policy, env_key):
+    from sasc.imitation.evaluate import rollout
+    from sasc.imitation.export import to_rust
+
+    ep = rollout(env_key, to_rust(small_policy), shared=False, seed=3, max_time_s=2.0)
+    tr = ep.traj
+    assert len(tr["u"]) > 0 and np.all(np.isfinite(tr["states"]))
+    # without shared control pi_il's command is applied as is, and it is pi_il's action
+    np.testing.assert_array_equal(tr["u"], np.clip(tr["u_h"], -1, 1))
+    np.testing.assert_array_equal(tr["u_h"], small_policy.act_batch(tr["states"][:-1]))
+    assert ep.outcome in ("success", "crash_ground", "crash_obstacle", "out_of_bounds", "timeout")
 
 
 def test_cli_train_writes_policy_files(tmp_path):
@@ -119,6 +130,7 @@ def test_cli_train_writes_policy_files(tmp_path):
 
 
 def test_evaluate_run_writes_summary_and_figures(small_policy, tmp_path):
+    pytest.importorskip("sasc.control")
     from sasc.imitation.evaluate import evaluate_run
     from sasc.imitation.export import export_mlp
     from sasc.imitation.synthetic import write_run
