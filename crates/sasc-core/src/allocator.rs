@@ -1,1 +1,325 @@
-//! (placeholder until this room is written)
+//! Safety-aware Maxwell's Demon Algorithm (Sa-MDA, paper Algorithm 1):
+//!
+//! ```text
+//! if unsafe(state, environment): u = u_a          (Replaced)
+//! elif <u_h, u_a> >= 0:          u = u_h          (Accepted)
+//! else:                          u = 0            (Blocked)
+//! ```
+//!
+//! `unsafe` is an [`UnsafePredicate`]: static limits (clearance to the nearest
+//! obstacle, height above ground, distance to the world edges, tilt), and
+//! optionally the same limits checked along a look-ahead on the learned model
+//! with the operator's input held. Cutting the engines on disagreement (u = 0)
+//! is the paper's rule and the default; [`OnDisagree`] offers alternatives.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, SascError};
+use crate::koopman::{KoopmanModel, ModelInput, Workspace};
+use crate::sac::action_to_engine;
+use crate::scene::{Action, SafetyContext, State};
+
+/// Who decided the applied action. Integer codes 0, 1, 2 (trajectory files).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// The operator's input was applied.
+    Accepted = 0,
+    /// The operator's input disagreed with the autonomy and was blocked.
+    Blocked = 1,
+    /// The state was unsafe; the autonomy's input was applied.
+    Replaced = 2,
+}
+
+impl Mode {
+    /// `"accepted"`, `"blocked"` or `"replaced"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Mode::Accepted => "accepted",
+            Mode::Blocked => "blocked",
+            Mode::Replaced => "replaced",
+        }
+    }
+    /// Integer code 0, 1, 2.
+    pub fn code(self) -> u8 {
+        self as u8
+    }
+}
+
+/// Why a decision was made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Reason {
+    /// Safe, and <u_h, u_a> >= 0.
+    Agree,
+    /// Safe, but <u_h, u_a> < 0.
+    Disagree,
+    ObstacleNear,
+    GroundNear,
+    EdgeNear,
+    Tilt,
+    PredictedObstacle,
+    PredictedGround,
+    PredictedEdge,
+    PredictedTilt,
+}
+
+impl Reason {
+    /// Short snake_case name.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Reason::Agree => "agree",
+            Reason::Disagree => "disagree",
+            Reason::ObstacleNear => "obstacle_near",
+            Reason::GroundNear => "ground_near",
+            Reason::EdgeNear => "edge_near",
+            Reason::Tilt => "tilt",
+            Reason::PredictedObstacle => "predicted_obstacle",
+            Reason::PredictedGround => "predicted_ground",
+            Reason::PredictedEdge => "predicted_edge",
+            Reason::PredictedTilt => "predicted_tilt",
+        }
+    }
+
+    fn predicted(self) -> Self {
+        match self {
+            Reason::ObstacleNear => Reason::PredictedObstacle,
+            Reason::GroundNear => Reason::PredictedGround,
+            Reason::EdgeNear => Reason::PredictedEdge,
+            Reason::Tilt => Reason::PredictedTilt,
+            r => r,
+        }
+    }
+}
+
+/// When the state counts as unsafe. Each limit can be disabled with `None`;
+/// the enabled ones are OR-combined.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct UnsafePredicate {
+    /// Unsafe if the centre of mass is closer than this to an obstacle's
+    /// surface (m) — the paper's predicate.
+    pub obstacle_distance: Option<f64>,
+    /// Unsafe if the centre of mass is lower than this above the ground (m).
+    pub ground_distance: Option<f64>,
+    /// Unsafe if the centre of mass is closer than this to a world edge (m).
+    pub edge_distance: Option<f64>,
+    /// Unsafe if |theta| exceeds this (rad).
+    pub tilt: Option<f64>,
+    /// Also check the limits along this look-ahead (s) on the model with the
+    /// operator's input held; 0 disables.
+    pub lookahead: f64,
+}
+
+impl Default for UnsafePredicate {
+    fn default() -> Self {
+        UnsafePredicate {
+            obstacle_distance: Some(1.5),
+            ground_distance: Some(1.0),
+            edge_distance: Some(1.0),
+            tilt: Some(0.6),
+            lookahead: 0.6,
+        }
+    }
+}
+
+impl UnsafePredicate {
+    /// The paper's static predicate: distance to the nearest obstacle only.
+    pub fn paper(distance: f64) -> Self {
+        UnsafePredicate {
+            obstacle_distance: Some(distance),
+            ground_distance: None,
+            edge_distance: None,
+            tilt: None,
+            lookahead: 0.0,
+        }
+    }
+
+    /// Checks ranges.
+    pub fn validate(&self) -> Result<()> {
+        for (n, v) in [
+            ("obstacle_distance", self.obstacle_distance),
+            ("ground_distance", self.ground_distance),
+            ("edge_distance", self.edge_distance),
+            ("tilt", self.tilt),
+        ] {
+            if let Some(v) = v {
+                if !v.is_finite() {
+                    return Err(SascError::arg(n, "a finite value or None", v.to_string()));
+                }
+            }
+        }
+        if !(self.lookahead.is_finite() && (0.0..=5.0).contains(&self.lookahead)) {
+            return Err(SascError::arg(
+                "lookahead",
+                "a value in [0, 5] s",
+                self.lookahead.to_string(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Static check of `x` at time offset `t` (obstacles moved by `t`).
+    #[inline]
+    pub fn check_static(&self, x: &State, t: f64, ctx: &SafetyContext) -> Option<Reason> {
+        if let Some(d) = self.obstacle_distance {
+            if let Some((_, c)) = ctx.nearest_obstacle([x[0], x[1]], t) {
+                if c < d {
+                    return Some(Reason::ObstacleNear);
+                }
+            }
+        }
+        if let Some(d) = self.ground_distance {
+            if x[1] - ctx.ground_y < d {
+                return Some(Reason::GroundNear);
+            }
+        }
+        if let Some(d) = self.edge_distance {
+            let [x0, x1, _, y1] = ctx.bounds;
+            if x[0] - x0 < d || x1 - x[0] < d || y1 - x[1] < d {
+                return Some(Reason::EdgeNear);
+            }
+        }
+        if let Some(a) = self.tilt {
+            if x[2].abs() > a {
+                return Some(Reason::Tilt);
+            }
+        }
+        None
+    }
+
+    /// Full check: static now, then along the look-ahead with `u_h` held.
+    pub fn check(
+        &self,
+        x: &State,
+        ctx: &SafetyContext,
+        u_h: &Action,
+        model: &KoopmanModel,
+        ws: &mut Workspace,
+    ) -> Option<Reason> {
+        if let Some(r) = self.check_static(x, 0.0, ctx) {
+            return Some(r);
+        }
+        if self.lookahead <= 0.0 {
+            return None;
+        }
+        let u = match model.input() {
+            ModelInput::Action => *u_h,
+            ModelInput::Engine => action_to_engine(u_h),
+        };
+        let dt = model.dt();
+        let steps = (self.lookahead / dt).round() as usize;
+        let mut xk = *x;
+        for k in 1..=steps {
+            xk = model.step_ws(&xk, &u, ws);
+            if let Some(r) = self.check_static(&xk, k as f64 * dt, ctx) {
+                return Some(r.predicted());
+            }
+        }
+        None
+    }
+}
+
+/// What to apply when the state is safe but the inputs disagree.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OnDisagree {
+    /// u = 0 (the paper's rule; cuts the engines).
+    Zero,
+    /// u = u_a.
+    Autonomy,
+    /// u = u_h minus its component opposing u_a (so <u, u_a> = 0).
+    Project,
+}
+
+impl OnDisagree {
+    /// Parses `"zero"`, `"autonomy"` or `"project"`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "zero" => Ok(OnDisagree::Zero),
+            "autonomy" => Ok(OnDisagree::Autonomy),
+            "project" => Ok(OnDisagree::Project),
+            _ => Err(SascError::arg(
+                "on_disagree",
+                "\"zero\", \"autonomy\" or \"project\"",
+                format!("{s:?}"),
+            )),
+        }
+    }
+    /// Name as accepted by [`OnDisagree::parse`].
+    pub fn as_str(self) -> &'static str {
+        match self {
+            OnDisagree::Zero => "zero",
+            OnDisagree::Autonomy => "autonomy",
+            OnDisagree::Project => "project",
+        }
+    }
+}
+
+/// The Sa-MDA rule.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Allocator {
+    pub on_disagree: OnDisagree,
+}
+
+impl Default for Allocator {
+    fn default() -> Self {
+        Allocator {
+            on_disagree: OnDisagree::Zero,
+        }
+    }
+}
+
+impl Allocator {
+    /// Applies Algorithm 1 given the predicate's verdict.
+    #[inline]
+    pub fn allocate(
+        &self,
+        unsafe_reason: Option<Reason>,
+        u_h: &Action,
+        u_a: &Action,
+    ) -> (Action, Mode, Reason) {
+        if let Some(r) = unsafe_reason {
+            return (*u_a, Mode::Replaced, r);
+        }
+        let dot = u_h[0] * u_a[0] + u_h[1] * u_a[1];
+        if dot >= 0.0 {
+            return (*u_h, Mode::Accepted, Reason::Agree);
+        }
+        let u = match self.on_disagree {
+            OnDisagree::Zero => [0.0, 0.0],
+            OnDisagree::Autonomy => *u_a,
+            OnDisagree::Project => {
+                let n2 = u_a[0] * u_a[0] + u_a[1] * u_a[1];
+                let c = dot / n2;
+                [
+                    (u_h[0] - c * u_a[0]).clamp(-1.0, 1.0),
+                    (u_h[1] - c * u_a[1]).clamp(-1.0, 1.0),
+                ]
+            }
+        };
+        (u, Mode::Blocked, Reason::Disagree)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rule_cases() {
+        let al = Allocator::default();
+        let (u, m, _) = al.allocate(None, &[0.5, 0.5], &[0.2, 0.1]);
+        assert_eq!((u, m), ([0.5, 0.5], Mode::Accepted));
+        let (u, m, r) = al.allocate(None, &[0.5, 0.5], &[-0.9, 0.1]);
+        assert_eq!((u, m, r), ([0.0, 0.0], Mode::Blocked, Reason::Disagree));
+        let (u, m, _) = al.allocate(Some(Reason::Tilt), &[0.5, 0.5], &[-0.9, 0.1]);
+        assert_eq!((u, m), ([-0.9, 0.1], Mode::Replaced));
+        let p = Allocator {
+            on_disagree: OnDisagree::Project,
+        };
+        let ua = [-0.9, 0.1];
+        let (u, m, _) = p.allocate(None, &[0.5, 0.5], &ua);
+        assert_eq!(m, Mode::Blocked);
+        assert!((u[0] * ua[0] + u[1] * ua[1]).abs() < 1e-12);
+    }
+}

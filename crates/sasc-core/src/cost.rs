@@ -1,1 +1,235 @@
-//! (placeholder until this room is written)
+//! The safety-only running cost of the paper's Section 4.2.2, with its
+//! analytic gradient.
+//!
+//! l(x, t) = (w_theta theta)^2 + (w_vx vx)^2 + (w_vy vy)^2 + (w_omega omega)^2
+//!         + barrier(nearest obstacle at time t) + barrier(ground) + barrier(edges)
+//!
+//! The paper writes the obstacle term as (x - o)^8, which *grows* away from
+//! the obstacle. Here every barrier is the repelling polynomial of the same
+//! order, b(d) = w (s / d)^8 of the clearance d (m) left after the body's
+//! radius, with a length scale s (b = w at d = s). Obstacles are evaluated at
+//! their predicted position at horizon time t (constant velocity). Below a
+//! floor clearance the barrier continues linearly so its gradient still
+//! pushes out instead of vanishing. No task information enters the cost: run
+//! alone, the autonomy hovers.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Result, SascError};
+use crate::scene::{SafetyContext, State};
+
+/// Weights and length scales of [`SafetyCost`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SafetyCost {
+    /// Multiplier inside the square of theta (paper: 15).
+    pub w_theta: f64,
+    /// Multiplier inside the square of vx (paper: 1).
+    pub w_vx: f64,
+    /// Multiplier inside the square of vy (paper: 1).
+    pub w_vy: f64,
+    /// Multiplier inside the square of omega (paper: 10).
+    pub w_omega: f64,
+    /// Barrier weight w (cost at clearance = scale).
+    pub barrier_weight: f64,
+    /// Polynomial order of the barriers (paper: 8).
+    pub order: i32,
+    /// Obstacle barrier length scale s (m).
+    pub obstacle_scale: f64,
+    /// Ground barrier length scale (m).
+    pub ground_scale: f64,
+    /// World-edge barrier length scale (m); 0 disables the edge barriers.
+    pub edge_scale: f64,
+    /// Radius of the body around its centre of mass (m), subtracted from
+    /// obstacle and edge clearances.
+    pub body_radius: f64,
+    /// Height of the lowest point (legs) below the centre of mass (m),
+    /// subtracted from the ground clearance.
+    pub ground_margin: f64,
+    /// Clearance below which barriers continue linearly (m).
+    pub min_clearance: f64,
+}
+
+impl Default for SafetyCost {
+    fn default() -> Self {
+        SafetyCost {
+            w_theta: 15.0,
+            w_vx: 1.0,
+            w_vy: 1.0,
+            w_omega: 10.0,
+            barrier_weight: 1.0,
+            order: 8,
+            obstacle_scale: 1.5,
+            ground_scale: 1.5,
+            edge_scale: 1.5,
+            body_radius: 0.6,
+            ground_margin: 0.6,
+            min_clearance: 0.1,
+        }
+    }
+}
+
+impl SafetyCost {
+    /// Checks that every weight is finite and non-negative and scales positive.
+    pub fn validate(&self) -> Result<()> {
+        let fields = [
+            ("w_theta", self.w_theta),
+            ("w_vx", self.w_vx),
+            ("w_vy", self.w_vy),
+            ("w_omega", self.w_omega),
+            ("barrier_weight", self.barrier_weight),
+            ("obstacle_scale", self.obstacle_scale),
+            ("ground_scale", self.ground_scale),
+            ("edge_scale", self.edge_scale),
+            ("body_radius", self.body_radius),
+            ("ground_margin", self.ground_margin),
+        ];
+        for (n, v) in fields {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(SascError::arg(n, "a finite value >= 0", v.to_string()));
+            }
+        }
+        if !(self.min_clearance.is_finite() && self.min_clearance > 0.0) {
+            return Err(SascError::arg(
+                "min_clearance",
+                "a finite value > 0",
+                self.min_clearance.to_string(),
+            ));
+        }
+        if !(2..=16).contains(&self.order) {
+            return Err(SascError::arg(
+                "order",
+                "an integer in 2..=16",
+                self.order.to_string(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Barrier value and derivative w.r.t. the clearance d.
+    #[inline]
+    fn barrier(&self, d: f64, scale: f64) -> (f64, f64) {
+        if scale <= 0.0 || self.barrier_weight == 0.0 {
+            return (0.0, 0.0);
+        }
+        let n = self.order;
+        let de = d.max(self.min_clearance);
+        let r = scale / de;
+        let v = self.barrier_weight * r.powi(n);
+        let dv = -(n as f64) * v / de;
+        if d >= self.min_clearance {
+            (v, dv)
+        } else {
+            (v + dv * (d - self.min_clearance), dv)
+        }
+    }
+
+    /// Cost l(x, t) at horizon time offset `t` (s) and its gradient dl/dx.
+    #[inline]
+    pub fn eval_grad(&self, x: &State, t: f64, ctx: &SafetyContext, grad: &mut [f64; 6]) -> f64 {
+        let (wt, wx, wy, wo) = (self.w_theta, self.w_vx, self.w_vy, self.w_omega);
+        let mut l =
+            (wt * x[2]).powi(2) + (wx * x[3]).powi(2) + (wy * x[4]).powi(2) + (wo * x[5]).powi(2);
+        *grad = [
+            0.0,
+            0.0,
+            2.0 * wt * wt * x[2],
+            2.0 * wx * wx * x[3],
+            2.0 * wy * wy * x[4],
+            2.0 * wo * wo * x[5],
+        ];
+        // Nearest obstacle at its predicted position.
+        let p = [x[0], x[1]];
+        if let Some((c, clear)) = ctx.nearest_obstacle(p, t) {
+            let centre = c.center_at(t);
+            let (dxp, dyp) = (p[0] - centre[0], p[1] - centre[1]);
+            let dist = (dxp * dxp + dyp * dyp).sqrt().max(1e-9);
+            let (v, dv) = self.barrier(clear - self.body_radius, self.obstacle_scale);
+            l += v;
+            grad[0] += dv * dxp / dist;
+            grad[1] += dv * dyp / dist;
+        }
+        let (v, dv) = self.barrier(x[1] - ctx.ground_y - self.ground_margin, self.ground_scale);
+        l += v;
+        grad[1] += dv;
+        if self.edge_scale > 0.0 {
+            let [x_min, x_max, _, y_max] = ctx.bounds;
+            let r = self.body_radius;
+            let (v, dv) = self.barrier(x[0] - x_min - r, self.edge_scale);
+            l += v;
+            grad[0] += dv;
+            let (v, dv) = self.barrier(x_max - x[0] - r, self.edge_scale);
+            l += v;
+            grad[0] -= dv;
+            let (v, dv) = self.barrier(y_max - x[1] - r, self.edge_scale);
+            l += v;
+            grad[1] -= dv;
+        }
+        l
+    }
+
+    /// Cost l(x, t) only.
+    pub fn eval(&self, x: &State, t: f64, ctx: &SafetyContext) -> f64 {
+        let mut g = [0.0; 6];
+        self.eval_grad(x, t, ctx, &mut g)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Circle;
+
+    fn ctx() -> SafetyContext {
+        SafetyContext {
+            ground_y: 0.0,
+            bounds: [-10.0, 10.0, 0.0, 15.0],
+            obstacles: vec![Circle {
+                center: [2.0, 5.0],
+                radius: 1.0,
+                velocity: [0.5, -0.3],
+            }],
+        }
+    }
+
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let c = SafetyCost::default();
+        let cx = ctx();
+        for (x, t) in [
+            ([0.5, 4.0, 0.2, 0.3, -0.4, 0.1], 0.3),
+            ([-8.2, 1.0, -0.1, 1.0, 0.2, -0.5], 0.0),
+            ([1.0, 4.5, 0.0, 0.0, 0.0, 0.0], 0.8), // deep inside the floor region
+        ] {
+            let mut g = [0.0; 6];
+            let l = c.eval_grad(&x, t, &cx, &mut g);
+            assert!(l.is_finite());
+            for j in 0..6 {
+                let h = 1e-6 * (1.0 + x[j].abs());
+                let (mut xp, mut xm) = (x, x);
+                xp[j] += h;
+                xm[j] -= h;
+                let fd = (c.eval(&xp, t, &cx) - c.eval(&xm, t, &cx)) / (2.0 * h);
+                assert!(
+                    (fd - g[j]).abs() <= 1e-5 * (1.0 + fd.abs()),
+                    "dim {j}: fd {fd} vs {}",
+                    g[j]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn barrier_repels() {
+        let c = SafetyCost::default();
+        let cx = ctx();
+        let near = c.eval(&[2.0, 3.0, 0.0, 0.0, 0.0, 0.0], 0.0, &cx);
+        let far = c.eval(&[-2.0, 8.0, 0.0, 0.0, 0.0, 0.0], 0.0, &cx);
+        assert!(
+            near > far,
+            "cost must fall away from the obstacle: {near} vs {far}"
+        );
+        let low = c.eval(&[-5.0, 1.0, 0.0, 0.0, 0.0, 0.0], 0.0, &cx);
+        assert!(low > far);
+    }
+}

@@ -1,1 +1,470 @@
-//! (placeholder until this room is written)
+//! Sequential Action Control (Ansari & Murphey, IEEE T-RO 2016) on a learned
+//! Koopman model.
+//!
+//! Discrete-time view. The model is x_{k+1} = F(x_k, u_k) with period dt; its
+//! continuous counterpart is f = (F - x) / dt, so df/dx = (A - I) / dt and
+//! h = df/du = B / dt. Integrating SAC's adjoint rho' = -l_x - f_x^T rho with
+//! explicit Euler on the same grid gives exactly the discrete adjoint
+//! rho_k = A_k^T rho_{k+1} + dt l_x(x_k), rho_N = 0 (no terminal cost), and the
+//! mode-insertion gradient at step k is dJ/dlambda = (B_k^T rho_{k+1} / dt)^T
+//! (u2 - u1). Per call (receding horizon, re-planned every step):
+//! 1. simulate the nominal u1 over the horizon T, cost J1 = dt sum l(x_k, t_k);
+//! 2. integrate the adjoint backwards;
+//! 3. u2*(t) = (Lambda + R^T)^-1 (Lambda u1 + h^T rho alpha_d),
+//!    Lambda = h^T rho rho^T h, alpha_d = gamma J1 (gamma < 0), saturated to
+//!    the input bounds (and, for engine-input models, to commands the engines
+//!    can produce);
+//! 3. application time tau = argmin ||u2*|| + dJ/dlambda + (t - t0)^beta over
+//!    the steps where dJ/dlambda < 0;
+//! 4. duration line search: lambda = max_duration, shrunk by `omega` up to
+//!    `backtracks` times until the cost of applying u2*(tau) on
+//!    [tau - lambda/2, tau + lambda/2] is below J1;
+//! 5. output u2*(tau) now if that interval covers t0, otherwise u1(t0).
+
+use std::sync::Arc;
+
+use serde::{Deserialize, Serialize};
+
+use crate::cost::SafetyCost;
+use crate::error::{ensure_finite, Result, SascError};
+use crate::koopman::{KoopmanModel, ModelInput, Workspace};
+use crate::scene::{Action, SafetyContext, State};
+
+/// Nominal control u1 that SAC improves on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Nominal {
+    /// Engines off.
+    Zero,
+    /// The model's hover trim at the current position (least-squares zero
+    /// acceleration, upright, at rest).
+    Hover,
+    /// The operator's input held over the horizon.
+    Operator,
+}
+
+impl Nominal {
+    /// Parses `"zero"`, `"hover"` or `"operator"`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "zero" => Ok(Nominal::Zero),
+            "hover" => Ok(Nominal::Hover),
+            "operator" => Ok(Nominal::Operator),
+            _ => Err(SascError::arg(
+                "nominal",
+                "\"zero\", \"hover\" or \"operator\"",
+                format!("{s:?}"),
+            )),
+        }
+    }
+    /// Name as accepted by [`Nominal::parse`].
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Nominal::Zero => "zero",
+            Nominal::Hover => "hover",
+            Nominal::Operator => "operator",
+        }
+    }
+}
+
+/// SAC parameters (defaults documented in docs/control.md).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct SacConfig {
+    /// Prediction horizon T (s).
+    pub horizon: f64,
+    /// alpha_d = gamma * J1; must be negative.
+    pub gamma: f64,
+    /// Diagonal of the control weight R.
+    pub r: [f64; 2],
+    /// Exponent of the application-time penalty (t - t0)^beta.
+    pub beta: f64,
+    /// Initial (maximum) application duration (s).
+    pub max_duration: f64,
+    /// Number of duration halvings tried.
+    pub backtracks: usize,
+    /// Duration shrink factor per backtrack.
+    pub omega: f64,
+    /// Nominal control.
+    pub nominal: Nominal,
+}
+
+impl Default for SacConfig {
+    fn default() -> Self {
+        SacConfig {
+            horizon: 1.0,
+            gamma: -5.0,
+            r: [0.1, 0.1],
+            beta: 1.6,
+            max_duration: 0.2,
+            backtracks: 4,
+            omega: 0.5,
+            nominal: Nominal::Hover,
+        }
+    }
+}
+
+impl SacConfig {
+    /// Checks ranges.
+    pub fn validate(&self) -> Result<()> {
+        let pos = [
+            ("horizon", self.horizon),
+            ("max_duration", self.max_duration),
+            ("beta", self.beta),
+        ];
+        for (n, v) in pos {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(SascError::arg(n, "a finite value > 0", v.to_string()));
+            }
+        }
+        if !(self.gamma.is_finite() && self.gamma < 0.0) {
+            return Err(SascError::arg(
+                "gamma",
+                "a finite value < 0",
+                self.gamma.to_string(),
+            ));
+        }
+        if !(self.r.iter().all(|v| v.is_finite() && *v > 0.0)) {
+            return Err(SascError::arg(
+                "r",
+                "two finite values > 0",
+                format!("{:?}", self.r),
+            ));
+        }
+        if !(self.omega > 0.0 && self.omega < 1.0) {
+            return Err(SascError::arg(
+                "omega",
+                "a value in (0, 1)",
+                self.omega.to_string(),
+            ));
+        }
+        if self.backtracks > 20 {
+            return Err(SascError::arg(
+                "backtracks",
+                "at most 20",
+                self.backtracks.to_string(),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Result of one SAC decision.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SacOutput {
+    /// Action to apply now, in the env's action space ([-1, 1]^2).
+    pub u_a: Action,
+    /// Chosen application time (s after now); NaN if no improving action.
+    pub tau: f64,
+    /// Accepted duration (s); 0 if none.
+    pub duration: f64,
+    /// Nominal cost J1 and cost after the accepted action.
+    pub j_nominal: f64,
+    pub j_new: f64,
+}
+
+/// Maps an engine command to an action that makes the env apply it.
+#[inline]
+pub fn engine_to_action(e: &Action) -> Action {
+    let main = if e[0] < 0.5 {
+        -1.0
+    } else {
+        (2.0 * e[0] - 1.0).clamp(1e-3, 1.0)
+    };
+    let side = if e[1].abs() <= 0.5 {
+        0.0
+    } else {
+        e[1].signum() * e[1].abs().clamp(0.5 + 1e-3, 1.0)
+    };
+    [main, side]
+}
+
+/// The env's mapping from action to applied engine command.
+#[inline]
+pub fn action_to_engine(a: &Action) -> Action {
+    let main = if a[0] > 0.0 {
+        (a[0].min(1.0) + 1.0) * 0.5
+    } else {
+        0.0
+    };
+    let side = if a[1].abs() > 0.5 {
+        a[1].signum() * a[1].abs().min(1.0)
+    } else {
+        0.0
+    };
+    [main, side]
+}
+
+/// Projects a continuous engine command onto what the engines can produce.
+#[inline]
+fn feasible_engine(e: &Action) -> Action {
+    let main = if e[0] < 0.25 {
+        0.0
+    } else {
+        e[0].clamp(0.5, 1.0)
+    };
+    let side = if e[1].abs() < 0.25 {
+        0.0
+    } else {
+        e[1].signum() * e[1].abs().clamp(0.5, 1.0)
+    };
+    [main, side]
+}
+
+/// SAC controller with preallocated buffers (allocation-free `compute`).
+#[derive(Debug, Clone)]
+pub struct Sac {
+    model: Arc<KoopmanModel>,
+    cost: SafetyCost,
+    cfg: SacConfig,
+    n: usize,
+    ws: Workspace,
+    xs: Vec<State>,
+    a: Vec<[[f64; 6]; 6]>,
+    b: Vec<[[f64; 2]; 6]>,
+    rho: Vec<[f64; 6]>,
+    /// prefix[k] = dt * sum_{j=1..k} l(x_j).
+    prefix: Vec<f64>,
+}
+
+impl Sac {
+    /// Builds a controller; validates the configuration.
+    pub fn new(model: Arc<KoopmanModel>, cost: SafetyCost, cfg: SacConfig) -> Result<Self> {
+        cfg.validate()?;
+        cost.validate()?;
+        let n = ((cfg.horizon / model.dt()).round() as usize).max(2);
+        if n > 2000 {
+            return Err(SascError::arg(
+                "horizon",
+                "at most 2000 model steps",
+                n.to_string(),
+            ));
+        }
+        Ok(Sac {
+            ws: model.workspace(),
+            model,
+            cost,
+            cfg,
+            n,
+            xs: vec![[0.0; 6]; n + 1],
+            a: vec![[[0.0; 6]; 6]; n],
+            b: vec![[[0.0; 2]; 6]; n],
+            rho: vec![[0.0; 6]; n + 1],
+            prefix: vec![0.0; n + 1],
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Arc<KoopmanModel> {
+        &self.model
+    }
+    /// The configuration.
+    pub fn config(&self) -> &SacConfig {
+        &self.cfg
+    }
+    /// The cost.
+    pub fn cost(&self) -> &SafetyCost {
+        &self.cost
+    }
+
+    /// Input bounds in the model's input space.
+    fn bounds(&self) -> ([f64; 2], [f64; 2]) {
+        match self.model.input() {
+            ModelInput::Action => ([-1.0, -1.0], [1.0, 1.0]),
+            ModelInput::Engine => ([0.0, -1.0], [1.0, 1.0]),
+        }
+    }
+
+    fn saturate(&self, u: &Action) -> Action {
+        let (lo, hi) = self.bounds();
+        let s = [u[0].clamp(lo[0], hi[0]), u[1].clamp(lo[1], hi[1])];
+        match self.model.input() {
+            ModelInput::Action => s,
+            ModelInput::Engine => feasible_engine(&s),
+        }
+    }
+
+    /// Model-space input -> env action.
+    fn to_action(&self, u: &Action) -> Action {
+        match self.model.input() {
+            ModelInput::Action => [u[0].clamp(-1.0, 1.0), u[1].clamp(-1.0, 1.0)],
+            ModelInput::Engine => engine_to_action(u),
+        }
+    }
+
+    /// The model's hover trim at `x`'s position (model input space).
+    pub fn hover_trim(&mut self, x: &State) -> Action {
+        let xc = [x[0], x[1], 0.0, 0.0, 0.0, 0.0];
+        let (f0, _, b) = self.model.step_jac_ws(&xc, &[0.0, 0.0], &mut self.ws);
+        // Least squares over the accelerations (rows vx, vy, omega): B u = -(F(x,0) - x).
+        let (mut h00, mut h01, mut h11, mut g0, mut g1) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for i in 3..6 {
+            let c = f0[i] - xc[i];
+            h00 += b[i][0] * b[i][0];
+            h01 += b[i][0] * b[i][1];
+            h11 += b[i][1] * b[i][1];
+            g0 -= b[i][0] * c;
+            g1 -= b[i][1] * c;
+        }
+        let det = h00 * h11 - h01 * h01;
+        let u = if det.abs() > 1e-12 {
+            [(h11 * g0 - h01 * g1) / det, (h00 * g1 - h01 * g0) / det]
+        } else {
+            [0.0, 0.0]
+        };
+        self.saturate(&u)
+    }
+
+    /// Nominal control in model input space.
+    fn nominal(&mut self, x: &State, u_h: &Action) -> Action {
+        match self.cfg.nominal {
+            Nominal::Zero => match self.model.input() {
+                ModelInput::Action => [-1.0, 0.0],
+                ModelInput::Engine => [0.0, 0.0],
+            },
+            Nominal::Hover => self.hover_trim(x),
+            Nominal::Operator => match self.model.input() {
+                ModelInput::Action => *u_h,
+                ModelInput::Engine => action_to_engine(u_h),
+            },
+        }
+    }
+
+    /// Cost of applying `u2` on steps `s0..s1` and `u1` elsewhere.
+    fn cost_with(
+        &mut self,
+        u1: &Action,
+        u2: &Action,
+        s0: usize,
+        s1: usize,
+        ctx: &SafetyContext,
+    ) -> f64 {
+        let dt = self.model.dt();
+        let mut x = self.xs[s0];
+        let mut j = self.prefix[s0];
+        let mut g = [0.0; 6];
+        for k in s0..self.n {
+            let u = if k < s1 { u2 } else { u1 };
+            x = self.model.step_ws(&x, u, &mut self.ws);
+            j += dt * self.cost.eval_grad(&x, (k + 1) as f64 * dt, ctx, &mut g);
+        }
+        j
+    }
+
+    /// One SAC decision at state `x` (operator input `u_h` is used only by the
+    /// `Operator` nominal).
+    pub fn compute(&mut self, x: &State, ctx: &SafetyContext, u_h: &Action) -> Result<SacOutput> {
+        ensure_finite("state", x)?;
+        ensure_finite("u_h", u_h)?;
+        let dt = self.model.dt();
+        let n = self.n;
+        let u1 = self.nominal(x, u_h);
+        // 1. Forward simulation of the nominal, with Jacobians and cost.
+        self.xs[0] = *x;
+        self.prefix[0] = 0.0;
+        let mut lx = [0.0; 6];
+        for k in 0..n {
+            let (next, a, b) = self.model.step_jac_ws(&self.xs[k], &u1, &mut self.ws);
+            self.xs[k + 1] = next;
+            self.a[k] = a;
+            self.b[k] = b;
+        }
+        // 2. Adjoint, backwards: rho_k = A_k^T rho_{k+1} + dt l_x(x_k), rho_n = dt l_x(x_n).
+        //    The running costs l(x_k) are parked in `prefix` and summed after.
+        self.rho[n] = [0.0; 6];
+        for k in (1..=n).rev() {
+            let l = self
+                .cost
+                .eval_grad(&self.xs[k], k as f64 * dt, ctx, &mut lx);
+            self.prefix[k] = l;
+            let mut r = [0.0; 6];
+            if k < n {
+                let a = &self.a[k];
+                let rnext = &self.rho[k + 1];
+                for (j, rj) in r.iter_mut().enumerate() {
+                    *rj = (0..6).map(|i| a[i][j] * rnext[i]).sum();
+                }
+            }
+            for j in 0..6 {
+                r[j] += dt * lx[j];
+            }
+            self.rho[k] = r;
+        }
+        let mut acc = 0.0;
+        for k in 1..=n {
+            acc += dt * self.prefix[k];
+            self.prefix[k] = acc;
+        }
+        let j1 = acc;
+        if !j1.is_finite() {
+            return Err(SascError::arg(
+                "state",
+                "a state with a finite predicted cost",
+                format!("{x:?}"),
+            ));
+        }
+        let alpha = self.cfg.gamma * j1;
+        // 3-4. Schedule and application time.
+        let (r0, r1) = (self.cfg.r[0], self.cfg.r[1]);
+        let mut best: Option<(usize, Action, f64)> = None;
+        for k in 0..n {
+            let rho = &self.rho[k + 1];
+            let b = &self.b[k];
+            let mut v = [0.0; 2];
+            for i in 0..6 {
+                v[0] += b[i][0] * rho[i] / dt;
+                v[1] += b[i][1] * rho[i] / dt;
+            }
+            // (v v^T + R) u2 = v (v . u1 + alpha)
+            let m00 = v[0] * v[0] + r0;
+            let m01 = v[0] * v[1];
+            let m11 = v[1] * v[1] + r1;
+            let s = v[0] * u1[0] + v[1] * u1[1] + alpha;
+            let det = m00 * m11 - m01 * m01;
+            let rhs = [v[0] * s, v[1] * s];
+            let u2 = [
+                (m11 * rhs[0] - m01 * rhs[1]) / det,
+                (m00 * rhs[1] - m01 * rhs[0]) / det,
+            ];
+            let u2s = self.saturate(&u2);
+            let djdl = v[0] * (u2s[0] - u1[0]) + v[1] * (u2s[1] - u1[1]);
+            if !(djdl < 0.0) {
+                continue;
+            }
+            let t = k as f64 * dt;
+            let jt = (u2s[0] * u2s[0] + u2s[1] * u2s[1]).sqrt() + djdl + t.powf(self.cfg.beta);
+            if best.map_or(true, |(_, _, bj)| jt < bj) {
+                best = Some((k, u2s, jt));
+            }
+        }
+        let mut out = SacOutput {
+            u_a: self.to_action(&u1),
+            tau: f64::NAN,
+            duration: 0.0,
+            j_nominal: j1,
+            j_new: j1,
+        };
+        let Some((k, u2, _)) = best else {
+            return Ok(out);
+        };
+        out.tau = k as f64 * dt;
+        // 5. Duration line search.
+        let mut lambda = self.cfg.max_duration;
+        for _ in 0..=self.cfg.backtracks {
+            let half = 0.5 * lambda / dt;
+            let s0 = ((k as f64 + 0.5 - half).round().max(0.0)) as usize;
+            let s1 = (((k as f64 + 0.5 + half).round()) as usize).clamp(s0 + 1, n);
+            let j = self.cost_with(&u1, &u2, s0, s1, ctx);
+            if j < j1 {
+                out.duration = (s1 - s0) as f64 * dt;
+                out.j_new = j;
+                if s0 == 0 {
+                    out.u_a = self.to_action(&u2);
+                }
+                break;
+            }
+            lambda *= self.cfg.omega;
+        }
+        Ok(out)
+    }
+}
