@@ -24,9 +24,9 @@ use crate::scene::{SafetyContext, State};
 pub struct SafetyCost {
     /// Multiplier inside the square of theta (paper: 15).
     pub w_theta: f64,
-    /// Multiplier inside the square of vx (paper: 1).
+    /// Multiplier inside the square of vx (paper: 1; default 3, see docs/control.md).
     pub w_vx: f64,
-    /// Multiplier inside the square of vy (paper: 1).
+    /// Multiplier inside the square of vy (paper: 1; default 3).
     pub w_vy: f64,
     /// Multiplier inside the square of omega (paper: 10).
     pub w_omega: f64,
@@ -54,14 +54,14 @@ impl Default for SafetyCost {
     fn default() -> Self {
         SafetyCost {
             w_theta: 15.0,
-            w_vx: 1.0,
-            w_vy: 1.0,
+            w_vx: 3.0,
+            w_vy: 3.0,
             w_omega: 10.0,
             barrier_weight: 1.0,
             order: 8,
             obstacle_scale: 1.5,
             ground_scale: 1.5,
-            edge_scale: 1.5,
+            edge_scale: 4.0,
             body_radius: 0.6,
             ground_margin: 0.6,
             min_clearance: 0.1,

@@ -87,19 +87,26 @@ pub struct SacConfig {
     pub omega: f64,
     /// Nominal control.
     pub nominal: Nominal,
+    /// Application times are searched in [t0, t0 + search_window] (s). In a
+    /// loop that re-plans every step, a tau later than max_duration / 2 is
+    /// never applied (the plan is discarded before tau arrives), so the
+    /// default searches only times whose interval covers t0; set it to the
+    /// horizon for the textbook search.
+    pub search_window: f64,
 }
 
 impl Default for SacConfig {
     fn default() -> Self {
         SacConfig {
-            horizon: 1.0,
+            horizon: 0.6,
             gamma: -5.0,
-            r: [0.1, 0.1],
+            r: [1.0, 1.0],
             beta: 1.6,
             max_duration: 0.2,
             backtracks: 4,
             omega: 0.5,
             nominal: Nominal::Hover,
+            search_window: 0.1,
         }
     }
 }
@@ -407,7 +414,8 @@ impl Sac {
         // 3-4. Schedule and application time.
         let (r0, r1) = (self.cfg.r[0], self.cfg.r[1]);
         let mut best: Option<(usize, Action, f64)> = None;
-        for k in 0..n {
+        let kmax = ((self.cfg.search_window / dt).round() as usize + 1).min(n);
+        for k in 0..kmax {
             let rho = &self.rho[k + 1];
             let b = &self.b[k];
             let mut v = [0.0; 2];

@@ -14,10 +14,33 @@ use crate::error::{to_py, IntoPyResult};
 use crate::koopman::{action_arg, state_arg, F64Array, PyKoopmanModel};
 
 const KEYS: &[&str] = &[
-    "horizon", "gamma", "r", "beta", "max_duration", "backtracks", "omega", "nominal",
-    "w_theta", "w_vx", "w_vy", "w_omega", "barrier_weight", "order", "obstacle_scale",
-    "ground_scale", "edge_scale", "body_radius", "ground_margin", "min_clearance",
-    "obstacle_distance", "ground_distance", "edge_distance", "tilt", "lookahead", "on_disagree",
+    "horizon",
+    "gamma",
+    "r",
+    "beta",
+    "max_duration",
+    "backtracks",
+    "omega",
+    "nominal",
+    "search_window",
+    "w_theta",
+    "w_vx",
+    "w_vy",
+    "w_omega",
+    "barrier_weight",
+    "order",
+    "obstacle_scale",
+    "ground_scale",
+    "edge_scale",
+    "body_radius",
+    "ground_margin",
+    "min_clearance",
+    "obstacle_distance",
+    "ground_distance",
+    "edge_distance",
+    "tilt",
+    "lookahead",
+    "on_disagree",
 ];
 
 fn bad(name: &str, expected: &str, got: String) -> PyErr {
@@ -28,20 +51,35 @@ fn opt_f64(v: &Bound<'_, PyAny>, k: &str) -> PyResult<Option<f64>> {
     if v.is_none() {
         Ok(None)
     } else {
-        Ok(Some(v.extract().map_err(|_| bad(k, "a number or None", v.to_string()))?))
+        Ok(Some(
+            v.extract()
+                .map_err(|_| bad(k, "a number or None", v.to_string()))?,
+        ))
     }
 }
 
 /// Fills `ctx` from the env's ``info["safety_context"]`` dict, reusing its
 /// obstacle buffer.
 pub fn fill_context(d: &Bound<'_, PyAny>, ctx: &mut SafetyContext) -> PyResult<()> {
-    let d = d
-        .cast::<PyDict>()
-        .map_err(|_| bad("context", "a dict with ground_y, bounds, obstacles", d.get_type().to_string()))?;
+    let d = d.cast::<PyDict>().map_err(|_| {
+        bad(
+            "context",
+            "a dict with ground_y, bounds, obstacles",
+            d.get_type().to_string(),
+        )
+    })?;
     let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
-        d.get_item(k)?.ok_or_else(|| bad("context", "keys ground_y, bounds, obstacles", format!("missing {k:?}")))
+        d.get_item(k)?.ok_or_else(|| {
+            bad(
+                "context",
+                "keys ground_y, bounds, obstacles",
+                format!("missing {k:?}"),
+            )
+        })
     };
-    ctx.ground_y = get("ground_y")?.extract().map_err(|_| bad("context.ground_y", "a number", String::new()))?;
+    ctx.ground_y = get("ground_y")?
+        .extract()
+        .map_err(|_| bad("context.ground_y", "a number", String::new()))?;
     let b = F64Array::new(&get("bounds")?, "context.bounds")?;
     b.expect_1d("context.bounds", 4)?;
     let bv = b.to_vec();
@@ -50,12 +88,23 @@ pub fn fill_context(d: &Bound<'_, PyAny>, ctx: &mut SafetyContext) -> PyResult<(
     let obs = get("obstacles")?;
     if !obs.is_none() {
         let o = F64Array::new(&obs, "context.obstacles")?;
-        if !(o.shape.len() == 2 && o.shape[1] == 5 || o.shape.len() == 2 && o.shape[0] == 0 || o.shape == [0]) {
-            return Err(bad("context.obstacles", "an array of shape (k, 5): cx, cy, r, vx, vy", format!("shape {:?}", o.shape)));
+        if !(o.shape.len() == 2 && o.shape[1] == 5
+            || o.shape.len() == 2 && o.shape[0] == 0
+            || o.shape == [0])
+        {
+            return Err(bad(
+                "context.obstacles",
+                "an array of shape (k, 5): cx, cy, r, vx, vy",
+                format!("shape {:?}", o.shape),
+            ));
         }
         o.with_slice(|v| {
             for c in v.chunks_exact(5) {
-                ctx.obstacles.push(Circle { center: [c[0], c[1]], radius: c[2], velocity: [c[3], c[4]] });
+                ctx.obstacles.push(Circle {
+                    center: [c[0], c[1]],
+                    radius: c[2],
+                    velocity: [c[3], c[4]],
+                });
             }
         });
     }
@@ -63,7 +112,17 @@ pub fn fill_context(d: &Bound<'_, PyAny>, ctx: &mut SafetyContext) -> PyResult<(
     all.extend_from_slice(&ctx.bounds);
     sasc_core::error::ensure_finite("context", &all).py()?;
     for c in &ctx.obstacles {
-        sasc_core::error::ensure_finite("context.obstacles", &[c.center[0], c.center[1], c.radius, c.velocity[0], c.velocity[1]]).py()?;
+        sasc_core::error::ensure_finite(
+            "context.obstacles",
+            &[
+                c.center[0],
+                c.center[1],
+                c.radius,
+                c.velocity[0],
+                c.velocity[1],
+            ],
+        )
+        .py()?;
     }
     Ok(())
 }
@@ -101,13 +160,16 @@ impl PySafetyController {
             for (k, v) in cfg.iter() {
                 let k: String = k.extract()?;
                 let num = |v: &Bound<'_, PyAny>| -> PyResult<f64> {
-                    v.extract::<f64>().map_err(|_| bad(&k, "a number", v.to_string()))
+                    v.extract::<f64>()
+                        .map_err(|_| bad(&k, "a number", v.to_string()))
                 };
                 match k.as_str() {
                     "horizon" => sac.horizon = num(&v)?,
                     "gamma" => sac.gamma = num(&v)?,
                     "r" => {
-                        let r: Vec<f64> = v.extract().map_err(|_| bad("r", "two numbers", v.to_string()))?;
+                        let r: Vec<f64> = v
+                            .extract()
+                            .map_err(|_| bad("r", "two numbers", v.to_string()))?;
                         if r.len() != 2 {
                             return Err(bad("r", "two numbers", format!("{} values", r.len())));
                         }
@@ -115,15 +177,24 @@ impl PySafetyController {
                     }
                     "beta" => sac.beta = num(&v)?,
                     "max_duration" => sac.max_duration = num(&v)?,
-                    "backtracks" => sac.backtracks = v.extract().map_err(|_| bad("backtracks", "an integer >= 0", v.to_string()))?,
+                    "backtracks" => {
+                        sac.backtracks = v
+                            .extract()
+                            .map_err(|_| bad("backtracks", "an integer >= 0", v.to_string()))?
+                    }
                     "omega" => sac.omega = num(&v)?,
+                    "search_window" => sac.search_window = num(&v)?,
                     "nominal" => sac.nominal = Nominal::parse(&v.extract::<String>()?).py()?,
                     "w_theta" => cost.w_theta = num(&v)?,
                     "w_vx" => cost.w_vx = num(&v)?,
                     "w_vy" => cost.w_vy = num(&v)?,
                     "w_omega" => cost.w_omega = num(&v)?,
                     "barrier_weight" => cost.barrier_weight = num(&v)?,
-                    "order" => cost.order = v.extract().map_err(|_| bad("order", "an integer", v.to_string()))?,
+                    "order" => {
+                        cost.order = v
+                            .extract()
+                            .map_err(|_| bad("order", "an integer", v.to_string()))?
+                    }
                     "obstacle_scale" => cost.obstacle_scale = num(&v)?,
                     "ground_scale" => cost.ground_scale = num(&v)?,
                     "edge_scale" => cost.edge_scale = num(&v)?,
@@ -135,9 +206,15 @@ impl PySafetyController {
                     "edge_distance" => pred.edge_distance = opt_f64(&v, &k)?,
                     "tilt" => pred.tilt = opt_f64(&v, &k)?,
                     "lookahead" => pred.lookahead = num(&v)?,
-                    "on_disagree" => alloc.on_disagree = OnDisagree::parse(&v.extract::<String>()?).py()?,
+                    "on_disagree" => {
+                        alloc.on_disagree = OnDisagree::parse(&v.extract::<String>()?).py()?
+                    }
                     other => {
-                        return Err(bad(other, &format!("one of {}", KEYS.join(", ")), "an unknown option".into()));
+                        return Err(bad(
+                            other,
+                            &format!("one of {}", KEYS.join(", ")),
+                            "an unknown option".into(),
+                        ));
                     }
                 }
             }
@@ -145,7 +222,11 @@ impl PySafetyController {
         let inner = SharedController::new(model.inner.clone(), cost, sac, pred, alloc).py()?;
         Ok(PySafetyController {
             inner,
-            ctx: SafetyContext { ground_y: 0.0, bounds: [0.0; 4], obstacles: Vec::with_capacity(16) },
+            ctx: SafetyContext {
+                ground_y: 0.0,
+                bounds: [0.0; 4],
+                obstacles: Vec::with_capacity(16),
+            },
             model,
         })
     }
@@ -170,12 +251,19 @@ impl PySafetyController {
         d.set_item("max_duration", s.max_duration)?;
         d.set_item("backtracks", s.backtracks)?;
         d.set_item("omega", s.omega)?;
+        d.set_item("search_window", s.search_window)?;
         d.set_item("nominal", s.nominal.as_str())?;
         for (k, v) in [
-            ("w_theta", c.w_theta), ("w_vx", c.w_vx), ("w_vy", c.w_vy), ("w_omega", c.w_omega),
-            ("barrier_weight", c.barrier_weight), ("obstacle_scale", c.obstacle_scale),
-            ("ground_scale", c.ground_scale), ("edge_scale", c.edge_scale),
-            ("body_radius", c.body_radius), ("ground_margin", c.ground_margin),
+            ("w_theta", c.w_theta),
+            ("w_vx", c.w_vx),
+            ("w_vy", c.w_vy),
+            ("w_omega", c.w_omega),
+            ("barrier_weight", c.barrier_weight),
+            ("obstacle_scale", c.obstacle_scale),
+            ("ground_scale", c.ground_scale),
+            ("edge_scale", c.edge_scale),
+            ("body_radius", c.body_radius),
+            ("ground_margin", c.ground_margin),
             ("min_clearance", c.min_clearance),
         ] {
             d.set_item(k, v)?;
@@ -199,7 +287,13 @@ impl PySafetyController {
     ///
     /// Returns:
     ///     dict(u, u_a: arrays (2,), mode: "accepted" | "blocked" | "replaced", reason: str).
-    fn decide<'py>(&mut self, py: Python<'py>, state: &Bound<'py, PyAny>, context: &Bound<'py, PyAny>, u_h: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    fn decide<'py>(
+        &mut self,
+        py: Python<'py>,
+        state: &Bound<'py, PyAny>,
+        context: &Bound<'py, PyAny>,
+        u_h: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let x = state_arg(state, "state")?;
         let uh = action_arg(u_h, "u_h")?;
         fill_context(context, &mut self.ctx)?;
@@ -216,7 +310,12 @@ impl PySafetyController {
     ///
     /// Returns:
     ///     u_a, array (2,).
-    fn autonomy<'py>(&mut self, py: Python<'py>, state: &Bound<'py, PyAny>, context: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn autonomy<'py>(
+        &mut self,
+        py: Python<'py>,
+        state: &Bound<'py, PyAny>,
+        context: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let x = state_arg(state, "state")?;
         fill_context(context, &mut self.ctx)?;
         let out = self.inner.autonomy(&x, &self.ctx).py()?;
@@ -232,18 +331,32 @@ impl PySafetyController {
     ///
     /// Returns:
     ///     dict(u (n, 2), u_a (n, 2), mode (n,) int8 codes 0/1/2, reason list of str).
-    fn decide_batch<'py>(&mut self, py: Python<'py>, states: &Bound<'py, PyAny>, contexts: &Bound<'py, PyAny>, u_h: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+    fn decide_batch<'py>(
+        &mut self,
+        py: Python<'py>,
+        states: &Bound<'py, PyAny>,
+        contexts: &Bound<'py, PyAny>,
+        u_h: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
         let s = F64Array::new(states, "states")?;
         let a = F64Array::new(u_h, "u_h")?;
         let n = s.expect_2d("states", 6)?;
         let m = a.expect_2d("u_h", 2)?;
         if n != m {
-            return Err(bad("u_h", &format!("{n} rows like states"), format!("{m} rows")));
+            return Err(bad(
+                "u_h",
+                &format!("{n} rows like states"),
+                format!("{m} rows"),
+            ));
         }
         let mut ctxs = Vec::new();
         if let Ok(list) = contexts.cast::<PyList>() {
             if list.len() != n {
-                return Err(bad("contexts", &format!("one dict or a list of {n} dicts"), format!("a list of {}", list.len())));
+                return Err(bad(
+                    "contexts",
+                    &format!("one dict or a list of {n} dicts"),
+                    format!("a list of {}", list.len()),
+                ));
             }
             for item in list.iter() {
                 let mut c = self.ctx.clone();
@@ -275,8 +388,18 @@ impl PySafetyController {
         });
         let (u, ua, mode, why) = res.py()?;
         let d = PyDict::new(py);
-        d.set_item("u", Array2::from_shape_vec((n, 2), u).expect("shape").into_pyarray(py))?;
-        d.set_item("u_a", Array2::from_shape_vec((n, 2), ua).expect("shape").into_pyarray(py))?;
+        d.set_item(
+            "u",
+            Array2::from_shape_vec((n, 2), u)
+                .expect("shape")
+                .into_pyarray(py),
+        )?;
+        d.set_item(
+            "u_a",
+            Array2::from_shape_vec((n, 2), ua)
+                .expect("shape")
+                .into_pyarray(py),
+        )?;
         d.set_item("mode", PyArray1::from_vec(py, mode))?;
         d.set_item("reason", why)?;
         Ok(d)

@@ -92,8 +92,15 @@ pub fn action_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 2]> {
     Ok([v[0], v[1]])
 }
 
-fn array2<'py>(py: Python<'py>, rows: usize, cols: usize, v: Vec<f64>) -> Bound<'py, PyArray2<f64>> {
-    Array2::from_shape_vec((rows, cols), v).expect("shape").into_pyarray(py)
+fn array2<'py>(
+    py: Python<'py>,
+    rows: usize,
+    cols: usize,
+    v: Vec<f64>,
+) -> Bound<'py, PyArray2<f64>> {
+    Array2::from_shape_vec((rows, cols), v)
+        .expect("shape")
+        .into_pyarray(py)
 }
 
 /// Streaming EDMD fitter: add whole trajectories, then `fit`.
@@ -116,7 +123,9 @@ impl PyEdmd {
             .ok_or_else(|| SascError::arg("basis", "\"paper\"", format!("{basis:?}")))
             .py()?;
         let input = ModelInput::parse(input).py()?;
-        Ok(PyEdmd { inner: Edmd::new(b, dt, input).py()? })
+        Ok(PyEdmd {
+            inner: Edmd::new(b, dt, input).py()?,
+        })
     }
 
     /// Adds one trajectory (no transition crosses trajectories).
@@ -124,7 +133,12 @@ impl PyEdmd {
     /// Args:
     ///     states: array (T+1, 6) of physical states.
     ///     actions: array (T, 2) of inputs (actions or engine commands).
-    fn add_trajectory(&mut self, py: Python<'_>, states: &Bound<'_, PyAny>, actions: &Bound<'_, PyAny>) -> PyResult<()> {
+    fn add_trajectory(
+        &mut self,
+        py: Python<'_>,
+        states: &Bound<'_, PyAny>,
+        actions: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
         let s = F64Array::new(states, "states")?;
         let a = F64Array::new(actions, "actions")?;
         let t1 = s.expect_2d("states", 6)?;
@@ -187,12 +201,20 @@ impl PyEdmd {
         iterations: usize,
     ) -> PyResult<(PyKoopmanModel, Bound<'py, PyDict>)> {
         let e = &self.inner;
-        let (m, rep) = py.detach(|| e.fit_sparse(ridge, threshold, iterations)).py()?;
+        let (m, rep) = py
+            .detach(|| e.fit_sparse(ridge, threshold, iterations))
+            .py()?;
         let d = PyDict::new(py);
         d.set_item("terms", PyList::new(py, &rep.terms)?)?;
         let kept = PyDict::new(py);
         for (i, name) in ["x", "y", "theta", "vx", "vy", "omega"].iter().enumerate() {
-            let terms: Vec<&str> = rep.terms.iter().zip(&rep.kept[i]).filter(|(_, k)| **k).map(|(t, _)| t.as_str()).collect();
+            let terms: Vec<&str> = rep
+                .terms
+                .iter()
+                .zip(&rep.kept[i])
+                .filter(|(_, k)| **k)
+                .map(|(t, _)| t.as_str())
+                .collect();
             kept.set_item(name, terms)?;
         }
         d.set_item("kept", kept)?;
@@ -254,7 +276,12 @@ impl PyKoopmanModel {
     ///
     /// Returns:
     ///     next state(s), same leading shape.
-    fn predict<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>, u: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn predict<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyAny>,
+        u: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let s = F64Array::new(state, "state")?;
         let a = F64Array::new(u, "u")?;
         if s.shape.len() == 1 {
@@ -266,7 +293,11 @@ impl PyKoopmanModel {
         let n = s.expect_2d("state", 6)?;
         let m = a.expect_2d("u", 2)?;
         if n != m {
-            return Err(crate::error::to_py(SascError::arg("u", format!("{n} rows like state"), format!("{m} rows"))));
+            return Err(crate::error::to_py(SascError::arg(
+                "u",
+                format!("{n} rows like state"),
+                format!("{m} rows"),
+            )));
         }
         let (sv, av) = (s.to_vec(), a.to_vec());
         sasc_core::error::ensure_finite("state", &sv).py()?;
@@ -292,7 +323,12 @@ impl PyKoopmanModel {
     ///
     /// Returns:
     ///     states (T+1, 6).
-    fn rollout<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>, actions: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    fn rollout<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyAny>,
+        actions: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x = state_arg(state, "state")?;
         let a = F64Array::new(actions, "actions")?;
         let t = a.expect_2d("actions", 2)?;
@@ -307,7 +343,12 @@ impl PyKoopmanModel {
     ///
     /// Returns:
     ///     (A (6, 6) = dF/dx, B (6, 2) = dF/du).
-    fn jacobians<'py>(&self, py: Python<'py>, state: &Bound<'py, PyAny>, u: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    fn jacobians<'py>(
+        &self,
+        py: Python<'py>,
+        state: &Bound<'py, PyAny>,
+        u: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
         let x = state_arg(state, "state")?;
         let uu = action_arg(u, "u")?;
         let (a, b) = self.inner.jacobians(&x, &uu);
@@ -322,12 +363,21 @@ impl PyKoopmanModel {
     ///
     /// Returns:
     ///     array (6,) of RMSE for x, y, theta, vx, vy, omega.
-    fn prediction_error<'py>(&self, py: Python<'py>, trajectories: &Bound<'py, PyAny>, steps: usize) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    fn prediction_error<'py>(
+        &self,
+        py: Python<'py>,
+        trajectories: &Bound<'py, PyAny>,
+        steps: usize,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let mut owned = Vec::new();
         for (k, item) in trajectories.try_iter()?.enumerate() {
             let item = item?;
             let (s, a): (Bound<PyAny>, Bound<PyAny>) = item.extract().map_err(|_| {
-                crate::error::to_py(SascError::arg("trajectories", "a list of (states, actions) pairs", format!("item {k}")))
+                crate::error::to_py(SascError::arg(
+                    "trajectories",
+                    "a list of (states, actions) pairs",
+                    format!("item {k}"),
+                ))
             })?;
             let s = F64Array::new(&s, "states")?;
             let a = F64Array::new(&a, "actions")?;
@@ -335,7 +385,10 @@ impl PyKoopmanModel {
             a.expect_2d("actions", 2)?;
             owned.push((s.to_vec(), a.to_vec()));
         }
-        let refs: Vec<(&[f64], &[f64])> = owned.iter().map(|(s, a)| (s.as_slice(), a.as_slice())).collect();
+        let refs: Vec<(&[f64], &[f64])> = owned
+            .iter()
+            .map(|(s, a)| (s.as_slice(), a.as_slice()))
+            .collect();
         let model = &self.inner;
         let (rmse, _) = py.detach(|| model.prediction_rmse(&refs, steps)).py()?;
         Ok(PyArray1::from_vec(py, rmse.to_vec()))
@@ -349,7 +402,9 @@ impl PyKoopmanModel {
     /// Parses JSON text written by ``to_json``/``save``.
     #[staticmethod]
     fn from_json(text: &str) -> PyResult<Self> {
-        Ok(PyKoopmanModel { inner: Arc::new(KoopmanModel::from_json(text).py()?) })
+        Ok(PyKoopmanModel {
+            inner: Arc::new(KoopmanModel::from_json(text).py()?),
+        })
     }
 
     /// Writes the model to ``path`` as JSON (atomically).

@@ -1,0 +1,107 @@
+"""State adapters: from an env's observation/info to the physical state and
+the safety context the autonomy sees.
+
+An adapter is any callable ``adapter(obs, info, env) -> (state, context)`` with
+``state`` a float64 array ``[x, y, theta, vx, vy, omega]`` (m, rad, s) and
+``context`` a dict ``{"ground_y": float, "bounds": (4,), "obstacles": (k, 5)}``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import numpy as np
+
+StateAdapter = Callable[[Any, dict, Any], "tuple[np.ndarray, dict]"]
+
+#: Gymnasium Box2D lander constants (gymnasium/envs/box2d/lunar_lander.py).
+BOX2D_SCALE = 30.0
+BOX2D_W = 600 / BOX2D_SCALE  # world width, m
+BOX2D_H = 400 / BOX2D_SCALE  # viewport height, m
+BOX2D_DT = 1.0 / 50.0
+#: Half-width of the window of terrain under the lander taken as "ground" (m).
+BOX2D_GROUND_WINDOW = 2.0
+
+
+def _no_obstacles() -> np.ndarray:
+    return np.zeros((0, 5))
+
+
+def box2d_lander_adapter(obs: Any, info: dict, env: Any) -> tuple[np.ndarray, dict]:
+    """Adapter for Gymnasium's ``LunarLanderContinuous-v3`` (Box2D).
+
+    Reads the hull body directly (``env.unwrapped.lander``), so the state is
+    exact. The terrain is bumpy: ``ground_y`` is the highest terrain point
+    within +-2 m of the lander. World edges: x in [0, 20] (leaving them ends
+    the episode), y in [0, 13.33 + 8] (no top edge in Gymnasium; the start is near the top moving up); there are no obstacles.
+
+    Args:
+        obs: the observation (unused; the body is read instead).
+        info: the step's info dict (unused).
+        env: the (wrapped) Box2D env.
+
+    Returns:
+        (state (6,), context dict).
+    """
+    u = env.unwrapped
+    lander = getattr(u, "lander", None)
+    if lander is None:
+        raise ValueError("env: expected Gymnasium's Box2D LunarLander (no `lander` body; reset first)")
+    p, v = lander.position, lander.linearVelocity
+    state = np.array([p[0], p[1], lander.angle, v[0], v[1], lander.angularVelocity], dtype=float)
+    ground = u.helipad_y
+    for poly in getattr(u, "sky_polys", []):
+        (x1, y1), (x2, y2) = poly[0], poly[1]
+        if x2 >= p[0] - BOX2D_GROUND_WINDOW and x1 <= p[0] + BOX2D_GROUND_WINDOW:
+            ground = max(ground, y1, y2)
+    context = {
+        "ground_y": float(ground),
+        "bounds": np.array([0.0, BOX2D_W, 0.0, BOX2D_H + 8.0]),
+        "obstacles": _no_obstacles(),
+    }
+    return state, context
+
+
+def sasc_adapter(obs: Any, info: dict, env: Any) -> tuple[np.ndarray, dict]:
+    """Adapter for the sasc lander envs: the observation's first six entries
+    are the physical state and ``info["safety_context"]`` is the context.
+
+    Args:
+        obs: the observation.
+        info: the step's info dict (must hold ``"safety_context"``).
+        env: the env (unused).
+
+    Returns:
+        (state (6,), context dict).
+    """
+    if "safety_context" not in info:
+        raise ValueError("info: expected a 'safety_context' entry (a sasc lander env)")
+    physical = getattr(env.unwrapped, "physical_state", None)
+    state = np.asarray(physical() if callable(physical) else obs, dtype=float)[:6]
+    return state, info["safety_context"]
+
+
+def adapter_for(env: Any) -> StateAdapter:
+    """Picks the built-in adapter for ``env`` (sasc envs or Gymnasium's Box2D lander).
+
+    Raises:
+        ValueError: if no built-in adapter fits; pass ``state_adapter=``.
+    """
+    u = env.unwrapped
+    if type(u).__module__.startswith("sasc."):
+        return sasc_adapter
+    if type(u).__name__ == "LunarLander":
+        return box2d_lander_adapter
+    raise ValueError(
+        f"env: no built-in state adapter for {type(u).__name__}; pass "
+        "state_adapter=callable(obs, info, env) -> (state (6,), context dict)"
+    )
+
+
+def box2d_engine(action: np.ndarray) -> np.ndarray:
+    """The engine command Gymnasium's Box2D lander applies for ``action``
+    (main off for a0 <= 0, else (a0 + 1) / 2; side dead for |a1| <= 0.5)."""
+    a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+    main = (a[0] + 1.0) * 0.5 if a[0] > 0.0 else 0.0
+    side = np.sign(a[1]) * abs(a[1]) if abs(a[1]) > 0.5 else 0.0
+    return np.array([main, side])
