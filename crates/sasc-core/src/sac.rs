@@ -436,12 +436,12 @@ impl Sac {
             ];
             let u2s = self.saturate(&u2);
             let djdl = v[0] * (u2s[0] - u1[0]) + v[1] * (u2s[1] - u1[1]);
-            if !(djdl < 0.0) {
+            if djdl.is_nan() || djdl >= 0.0 {
                 continue;
             }
             let t = k as f64 * dt;
             let jt = (u2s[0] * u2s[0] + u2s[1] * u2s[1]).sqrt() + djdl + t.powf(self.cfg.beta);
-            if best.map_or(true, |(_, _, bj)| jt < bj) {
+            if best.is_none_or(|(_, _, bj)| jt < bj) {
                 best = Some((k, u2s, jt));
             }
         }

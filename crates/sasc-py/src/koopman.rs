@@ -74,6 +74,9 @@ impl<'py> F64Array<'py> {
     }
 }
 
+/// Two arrays returned together (A, B).
+type Pair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
 /// A state vector (6,) from any array-like.
 pub fn state_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<State> {
     let a = F64Array::new(obj, name)?;
@@ -348,7 +351,7 @@ impl PyKoopmanModel {
         py: Python<'py>,
         state: &Bound<'py, PyAny>,
         u: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    ) -> PyResult<Pair<'py>> {
         let x = state_arg(state, "state")?;
         let uu = action_arg(u, "u")?;
         let (a, b) = self.inner.jacobians(&x, &uu);

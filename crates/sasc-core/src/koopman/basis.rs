@@ -20,6 +20,39 @@ pub trait Basis: Send + Sync + std::fmt::Debug {
     fn jac_x(&self, x: &State, u: &Action, out: &mut [f64]);
     /// Writes d psi / du (dim x 2, row-major) into `out`.
     fn jac_u(&self, x: &State, u: &Action, out: &mut [f64]);
+
+    /// Adds W dpsi/dx to `a` and W dpsi/du to `b`, for coefficients `w`
+    /// (row-major 6 x dim). `jx`, `ju` are scratch of dim*6 and dim*2. The
+    /// default goes through the dense Jacobians; bases with sparse structure
+    /// override it (the SAC hot path calls this every horizon step).
+    #[allow(clippy::too_many_arguments)]
+    fn contract_jacobians(
+        &self,
+        x: &State,
+        u: &Action,
+        w: &[f64],
+        jx: &mut [f64],
+        ju: &mut [f64],
+        a: &mut [[f64; 6]; 6],
+        b: &mut [[f64; 2]; 6],
+    ) {
+        let d = self.dim();
+        self.jac_x(x, u, jx);
+        self.jac_u(x, u, ju);
+        for i in 0..STATE_DIM {
+            let row = &w[i * d..(i + 1) * d];
+            for (k, wk) in row.iter().enumerate() {
+                if *wk == 0.0 {
+                    continue;
+                }
+                for j in 0..STATE_DIM {
+                    a[i][j] += wk * jx[k * STATE_DIM + j];
+                }
+                b[i][0] += wk * ju[k * ACTION_DIM];
+                b[i][1] += wk * ju[k * ACTION_DIM + 1];
+            }
+        }
+    }
 }
 
 /// The paper's 25 observables:
@@ -103,6 +136,34 @@ impl Basis for PaperBasis {
         out[23 * ACTION_DIM + 1] = c;
         out[24 * ACTION_DIM + 1] = s;
     }
+
+    #[inline]
+    fn contract_jacobians(
+        &self,
+        x: &State,
+        u: &Action,
+        w: &[f64],
+        _jx: &mut [f64],
+        _ju: &mut [f64],
+        a: &mut [[f64; 6]; 6],
+        b: &mut [[f64; 2]; 6],
+    ) {
+        let (s, c) = x[2].sin_cos();
+        for i in 0..STATE_DIM {
+            let r = &w[i * PAPER_DIM..(i + 1) * PAPER_DIM];
+            let ai = &mut a[i];
+            let mut b0 = r[7] + r[21] * c + r[22] * s;
+            let mut b1 = r[8] + r[23] * c + r[24] * s;
+            for j in 0..STATE_DIM {
+                ai[j] += r[1 + j] + u[0] * r[9 + j] + u[1] * r[15 + j];
+                b0 += r[9 + j] * x[j];
+                b1 += r[15 + j] * x[j];
+            }
+            ai[2] += u[0] * (c * r[22] - s * r[21]) + u[1] * (c * r[24] - s * r[23]);
+            b[i][0] += b0;
+            b[i][1] += b1;
+        }
+    }
 }
 
 /// Looks up a built-in basis by the name stored in a model file.
@@ -151,5 +212,51 @@ mod tests {
             }
         }
         assert_eq!(b.term_names().len(), d);
+    }
+
+    /// A basis that only has the generic `contract_jacobians`.
+    #[derive(Debug)]
+    struct Generic;
+    impl Basis for Generic {
+        fn name(&self) -> &str {
+            "generic"
+        }
+        fn dim(&self) -> usize {
+            PAPER_DIM
+        }
+        fn term_names(&self) -> Vec<String> {
+            PaperBasis.term_names()
+        }
+        fn eval(&self, x: &State, u: &Action, out: &mut [f64]) {
+            PaperBasis.eval(x, u, out)
+        }
+        fn jac_x(&self, x: &State, u: &Action, out: &mut [f64]) {
+            PaperBasis.jac_x(x, u, out)
+        }
+        fn jac_u(&self, x: &State, u: &Action, out: &mut [f64]) {
+            PaperBasis.jac_u(x, u, out)
+        }
+    }
+
+    #[test]
+    fn specialised_contraction_matches_generic() {
+        let w: Vec<f64> = (0..6 * PAPER_DIM)
+            .map(|k| ((k * 37 % 101) as f64 - 50.0) / 50.0)
+            .collect();
+        let x = [0.3, -1.2, 0.4, 0.7, -0.2, 0.9];
+        let u = [0.6, -0.8];
+        let (mut jx, mut ju) = (vec![0.0; PAPER_DIM * 6], vec![0.0; PAPER_DIM * 2]);
+        let (mut a1, mut b1) = ([[0.0; 6]; 6], [[0.0; 2]; 6]);
+        let (mut a2, mut b2) = ([[0.0; 6]; 6], [[0.0; 2]; 6]);
+        PaperBasis.contract_jacobians(&x, &u, &w, &mut jx, &mut ju, &mut a1, &mut b1);
+        Generic.contract_jacobians(&x, &u, &w, &mut jx, &mut ju, &mut a2, &mut b2);
+        for i in 0..6 {
+            for j in 0..6 {
+                assert!((a1[i][j] - a2[i][j]).abs() < 1e-12);
+            }
+            for j in 0..2 {
+                assert!((b1[i][j] - b2[i][j]).abs() < 1e-12);
+            }
+        }
     }
 }

@@ -145,7 +145,7 @@ impl Edmd {
     /// Adds one trajectory: `states` holds T+1 rows of 6 (flat, row-major),
     /// `actions` T rows of 2. Transitions never cross trajectories.
     pub fn add_trajectory(&mut self, states: &[f64], actions: &[f64]) -> Result<()> {
-        if states.len() % STATE_DIM != 0 || states.len() < 2 * STATE_DIM {
+        if !states.len().is_multiple_of(STATE_DIM) || states.len() < 2 * STATE_DIM {
             return Err(SascError::arg(
                 "states",
                 "shape (T+1, 6) with T >= 1",
@@ -220,7 +220,7 @@ impl Edmd {
             let (lo, hi) = ev
                 .iter()
                 .fold((f64::INFINITY, 0.0_f64), |(l, h), &v| (l.min(v), h.max(v)));
-            if !(lo > 1e-13 * hi) {
+            if lo.is_nan() || lo <= 1e-13 * hi {
                 return Err(SascError::Fit(format!(
                     "rank-deficient data: scaled Gram matrix eigenvalues span [{lo:.3e}, {hi:.3e}]; \
                      collect more varied data or pass ridge > 0"

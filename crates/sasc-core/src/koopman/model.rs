@@ -173,26 +173,14 @@ impl KoopmanModel {
         u: &Action,
         ws: &mut Workspace,
     ) -> (State, [[f64; 6]; 6], [[f64; 2]; 6]) {
-        let d = self.basis.dim();
         let next = self.step_ws(x, u, ws);
-        self.basis.jac_x(x, u, &mut ws.jx);
-        self.basis.jac_u(x, u, &mut ws.ju);
         let mut a = [[0.0; 6]; 6];
         let mut b = [[0.0; 2]; 6];
-        for i in 0..STATE_DIM {
-            a[i][i] = 1.0;
-            let row = &self.w[i * d..(i + 1) * d];
-            for (k, wk) in row.iter().enumerate() {
-                if *wk == 0.0 {
-                    continue;
-                }
-                for j in 0..STATE_DIM {
-                    a[i][j] += wk * ws.jx[k * STATE_DIM + j];
-                }
-                b[i][0] += wk * ws.ju[k * ACTION_DIM];
-                b[i][1] += wk * ws.ju[k * ACTION_DIM + 1];
-            }
+        for (i, row) in a.iter_mut().enumerate() {
+            row[i] = 1.0;
         }
+        self.basis
+            .contract_jacobians(x, u, &self.w, &mut ws.jx, &mut ws.ju, &mut a, &mut b);
         (next, a, b)
     }
 

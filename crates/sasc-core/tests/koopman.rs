@@ -1,0 +1,143 @@
+//! EDMD recovers dynamics in the span of its basis exactly, accumulates
+//! incrementally without pairing across trajectories, refuses degenerate data
+//! clearly, and its models survive a JSON round trip.
+
+mod common_model;
+
+use common_model::{data, fitted, truth, DT};
+use sasc_core::koopman::{Edmd, KoopmanModel, ModelInput, PaperBasis};
+use sasc_core::SascError;
+use std::sync::Arc;
+
+fn edmd() -> Edmd {
+    Edmd::new(Arc::new(PaperBasis), DT, ModelInput::Engine).unwrap()
+}
+
+#[test]
+fn recovers_a_system_in_the_basis_span() {
+    let m = fitted();
+    let x = [10.0, 8.0, 0.3, 0.5, -1.0, 0.2];
+    let u = [0.7, -0.4];
+    let p = m.predict(&x, &u);
+    let t = truth(&x, &u);
+    for i in 0..6 {
+        assert!((p[i] - t[i]).abs() < 1e-9, "dim {i}: {} vs {}", p[i], t[i]);
+    }
+    let held_out: Vec<_> = data(2, 100, 99);
+    let refs: Vec<(&[f64], &[f64])> = held_out
+        .iter()
+        .map(|(s, a)| (s.as_slice(), a.as_slice()))
+        .collect();
+    let (rmse, windows) = m.prediction_rmse(&refs, 50).unwrap();
+    assert_eq!(windows, 2 * 51);
+    assert!(rmse.iter().all(|e| *e < 1e-6), "{rmse:?}");
+}
+
+#[test]
+fn jacobians_are_exact_for_the_known_system() {
+    let m = fitted();
+    let x = [10.0, 8.0, 0.3, 0.5, -1.0, 0.2];
+    let u = [0.7, -0.4];
+    let (a, b) = m.jacobians(&x, &u);
+    let (s, c) = x[2].sin_cos();
+    assert!((a[3][2] - DT * (-15.0 * u[0] * c)).abs() < 1e-8);
+    assert!((a[4][2] - DT * (-15.0 * u[0] * s)).abs() < 1e-8);
+    assert!((b[4][0] - DT * 15.0 * c).abs() < 1e-8);
+    assert!((b[5][1] + DT * 4.0).abs() < 1e-8);
+    assert!((a[0][3] - DT).abs() < 1e-9 && (a[0][0] - 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn incremental_equals_one_pass_and_trajectories_are_not_joined() {
+    let d = data(3, 150, 3);
+    let mut inc = edmd();
+    for (s, a) in &d {
+        inc.add_trajectory(s, a).unwrap();
+    }
+    assert_eq!(inc.n_samples(), 450);
+    assert_eq!(inc.n_trajectories(), 3);
+    // Rebuild the same fit from a different chunking of the same trajectories.
+    let mut other = edmd();
+    for (s, a) in d.iter().rev() {
+        other.add_trajectory(s, a).unwrap();
+    }
+    let (w1, w2) = (inc.fit(0.0).unwrap(), other.fit(0.0).unwrap());
+    for (p, q) in w1.coefficients().iter().zip(w2.coefficients()) {
+        assert!((p - q).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn degenerate_data_is_refused_with_a_message() {
+    let e = edmd();
+    let err = e.fit(0.0).unwrap_err();
+    assert!(
+        matches!(err, SascError::Fit(ref m) if m.contains("at least 25")),
+        "{err}"
+    );
+    let mut e = edmd();
+    assert!(matches!(
+        e.add_trajectory(&[0.0; 6], &[]),
+        Err(SascError::InvalidArgument { .. })
+    ));
+    assert!(matches!(
+        e.add_trajectory(&[0.0; 18], &[0.0; 2]),
+        Err(SascError::InvalidArgument { .. })
+    ));
+    let (mut s, a) = data(1, 100, 5).remove(0);
+    s[40] = f64::NAN;
+    let err = e.add_trajectory(&s, &a).unwrap_err();
+    assert!(err.to_string().contains("finite"), "{err}");
+    // Engines never fired: the u-terms are zero columns.
+    let (s, _) = data(1, 100, 5).remove(0);
+    e.add_trajectory(&s, &[0.0; 200]).unwrap();
+    let err = e.fit(0.0).unwrap_err();
+    assert!(
+        err.to_string().contains("constant") || err.to_string().contains("rank"),
+        "{err}"
+    );
+    let m = e.fit(1e-6).expect("ridge regularises");
+    assert!(m.coefficients().iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn sparse_fit_finds_the_true_terms() {
+    let mut e = edmd();
+    for (s, a) in data(8, 200, 11) {
+        e.add_trajectory(&s, &a).unwrap();
+    }
+    let (m, rep) = e.fit_sparse(0.0, 1e-6, 10).unwrap();
+    let kept = |row: usize| -> Vec<&str> {
+        rep.terms
+            .iter()
+            .zip(&rep.kept[row])
+            .filter(|(_, k)| **k)
+            .map(|(t, _)| t.as_str())
+            .collect()
+    };
+    assert_eq!(kept(0), vec!["x4"]);
+    assert_eq!(kept(3), vec!["u1*sin(x3)"]);
+    assert_eq!(kept(4), vec!["1", "u1*cos(x3)"]);
+    assert_eq!(kept(5), vec!["u2"]);
+    let x = [10.0, 8.0, 0.3, 0.5, -1.0, 0.2];
+    let p = m.predict(&x, &[0.5, 0.5]);
+    let t = truth(&x, &[0.5, 0.5]);
+    assert!(p.iter().zip(&t).all(|(a, b)| (a - b).abs() < 1e-9));
+}
+
+#[test]
+fn json_round_trip_and_bad_files() {
+    let m = fitted();
+    let text = m.to_json();
+    let back = KoopmanModel::from_json(&text).unwrap();
+    assert_eq!(back.coefficients(), m.coefficients());
+    assert_eq!(back.input(), ModelInput::Engine);
+    assert!(matches!(
+        KoopmanModel::from_json("{}"),
+        Err(SascError::Format(_))
+    ));
+    let wrong = text.replace("\"basis\": \"paper\"", "\"basis\": \"rbf\"");
+    assert!(
+        matches!(KoopmanModel::from_json(&wrong), Err(SascError::Format(ref s)) if s.contains("unknown basis"))
+    );
+}
