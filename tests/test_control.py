@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
 from sasc import FitError, InvalidArgumentError, ModelFormatError
 from sasc._sasc import Edmd, KoopmanModel, SafetyController
 from sasc.control import collect, default_model, fit
@@ -78,10 +77,12 @@ def test_jacobians_match_finite_differences(data):
     x, u = np.array([9.0, 8.0, 0.2, 0.4, -0.3, 0.2]), np.array([0.6, 0.7])
     a, b = m.jacobians(x, u)
     h = 1e-6
-    fd_a = np.column_stack([(m.predict(x + h * e, u) - m.predict(x - h * e, u)) / (2 * h)
-                            for e in np.eye(6)])
-    fd_b = np.column_stack([(m.predict(x, u + h * e) - m.predict(x, u - h * e)) / (2 * h)
-                            for e in np.eye(2)])
+    fd_a = np.column_stack(
+        [(m.predict(x + h * e, u) - m.predict(x - h * e, u)) / (2 * h) for e in np.eye(6)]
+    )
+    fd_b = np.column_stack(
+        [(m.predict(x, u + h * e) - m.predict(x, u - h * e)) / (2 * h) for e in np.eye(2)]
+    )
     np.testing.assert_allclose(a, fd_a, atol=1e-6)
     np.testing.assert_allclose(b, fd_b, atol=1e-6)
     xs = m.rollout(x, np.tile(u, (5, 1)))
@@ -161,8 +162,14 @@ def test_decide_batch_matches_decide():
     m = default_model("box2d")
     c = SafetyController(m)
     rng = np.random.default_rng(4)
-    xs = np.column_stack([rng.uniform(3, 17, 40), rng.uniform(5, 15, 40),
-                          rng.uniform(-0.4, 0.4, 40), rng.normal(0, 1, (40, 3))])
+    xs = np.column_stack(
+        [
+            rng.uniform(3, 17, 40),
+            rng.uniform(5, 15, 40),
+            rng.uniform(-0.4, 0.4, 40),
+            rng.normal(0, 1, (40, 3)),
+        ]
+    )
     uh = rng.uniform(-1, 1, (40, 2))
     out = c.decide_batch(xs, CTX, uh)
     codes = {"accepted": 0, "blocked": 1, "replaced": 2}
@@ -201,8 +208,13 @@ finite = st.floats(-1.0, 1.0, allow_nan=False)
 
 
 @settings(max_examples=200, deadline=None)
-@given(st.tuples(finite, finite), st.floats(0.0, 20.0), st.floats(4.0, 20.0),
-       st.floats(-0.5, 0.5), st.sampled_from(["zero", "autonomy", "project"]))
+@given(
+    st.tuples(finite, finite),
+    st.floats(0.0, 20.0),
+    st.floats(4.0, 20.0),
+    st.floats(-0.5, 0.5),
+    st.sampled_from(["zero", "autonomy", "project"]),
+)
 def test_sa_mda_rule(uh, px, py, th, on_disagree):
     c = SafetyController(default_model("box2d"), on_disagree=on_disagree)
     x = np.array([px, py, th, 0.0, 0.0, 0.0])

@@ -7,7 +7,6 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-
 from sasc.control import SafetyAutonomy, SharedControl, default_model
 from sasc.control.adapters import adapter_for
 from sasc.control.collect import pd_hover
@@ -22,8 +21,11 @@ def _env_ids() -> list[str]:
         import sasc.envs  # noqa: F401
     except ImportError:
         return ids
-    return ids + [i for i in ("sasc/LanderOpen-v0", "sasc/LanderMovingObstacles-v0",
-                              "sasc/LanderPassage-v0") if i in gym.registry]
+    return ids + [
+        i
+        for i in ("sasc/LanderOpen-v0", "sasc/LanderMovingObstacles-v0", "sasc/LanderPassage-v0")
+        if i in gym.registry
+    ]
 
 
 def _model(env_id: str):
@@ -123,7 +125,7 @@ def test_wrapper_is_deterministic_for_a_seed():
         obs, _ = env.reset(seed=5)
         out = []
         for t in range(60):
-            obs, *_ , info = env.step(np.array([np.sin(t / 5), np.cos(t / 7)]))
+            obs, *_, info = env.step(np.array([np.sin(t / 5), np.cos(t / 7)]))
             out.append(info["u"])
         return np.array(out), obs
 

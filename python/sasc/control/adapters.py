@@ -8,7 +8,8 @@ An adapter is any callable ``adapter(obs, info, env) -> (state, context)`` with
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +34,8 @@ def box2d_lander_adapter(obs: Any, info: dict, env: Any) -> tuple[np.ndarray, di
     Reads the hull body directly (``env.unwrapped.lander``), so the state is
     exact. The terrain is bumpy: ``ground_y`` is the highest terrain point
     within +-2 m of the lander. World edges: x in [0, 20] (leaving them ends
-    the episode), y in [0, 13.33 + 8] (no top edge in Gymnasium; the start is near the top moving up); there are no obstacles.
+    the episode), y in [0, 13.33 + 8] (Gymnasium has no top edge and starts
+    near the top moving up, so the ceiling is set well above); no obstacles.
 
     Args:
         obs: the observation (unused; the body is read instead).
@@ -46,7 +48,9 @@ def box2d_lander_adapter(obs: Any, info: dict, env: Any) -> tuple[np.ndarray, di
     u = env.unwrapped
     lander = getattr(u, "lander", None)
     if lander is None:
-        raise ValueError("env: expected Gymnasium's Box2D LunarLander (no `lander` body; reset first)")
+        raise ValueError(
+            "env: expected Gymnasium's Box2D LunarLander (no `lander` body; reset first)"
+        )
     p, v = lander.position, lander.linearVelocity
     state = np.array([p[0], p[1], lander.angle, v[0], v[1], lander.angularVelocity], dtype=float)
     ground = u.helipad_y

@@ -69,7 +69,9 @@ class SharedControl(gym.Wrapper, gym.utils.RecordConstructorArgs):
         if model is not None and not isinstance(model, KoopmanModel):
             raise TypeError(f"model: expected a KoopmanModel or None, got {type(model).__name__}")
         if state_adapter is not None and not callable(state_adapter):
-            raise TypeError("state_adapter: expected a callable (obs, info, env) -> (state, context)")
+            raise TypeError(
+                "state_adapter: expected a callable (obs, info, env) -> (state, context)"
+            )
         self.adapter = state_adapter or adapter_for(env)
         self.model = model if model is not None else _model_for(env)
         self.controller = SafetyController(self.model, **config)
