@@ -153,7 +153,13 @@ PYK_SCRIPT = textwrap.dedent("""
 
 
 def bench_pykoopman(n: int, t_ours: float) -> None:
-    if not PYKOOPMAN_PY.exists():
+    usable = PYKOOPMAN_PY.exists() and (
+        subprocess.run(
+            [str(PYKOOPMAN_PY), "-c", "import pykoopman"], capture_output=True
+        ).returncode
+        == 0
+    )
+    if not usable:
         print(
             f"pykoopman: skipped ({PYKOOPMAN_PY} does not exist; it pins torch~=2.1, "
             "numpy<=1.26, so it lives in its own venv)"

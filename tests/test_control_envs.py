@@ -32,7 +32,9 @@ def _model(env_id: str):
     return default_model(env_id)
 
 
-def hover_fraction(env_id: str, n_starts: int, seconds: float = 20.0) -> float:
+def hover_fraction(
+    env_id: str, n_starts: int, seconds: float = 20.0, seed_base: int = 10_000
+) -> float:
     """Fraction of seeded starts the autonomy alone keeps airborne and upright."""
     env = gym.make(env_id, max_episode_steps=10**6)
     adapter = adapter_for(env)
@@ -40,7 +42,7 @@ def hover_fraction(env_id: str, n_starts: int, seconds: float = 20.0) -> float:
     steps = int(round(seconds * 50))
     ok = 0
     for seed in range(n_starts):
-        obs, info = env.reset(seed=10_000 + seed)
+        obs, info = env.reset(seed=seed_base + seed)
         alive = True
         for _ in range(steps):
             x, ctx = adapter(obs, info, env)

@@ -61,7 +61,7 @@ impl Default for SafetyCost {
             order: 8,
             obstacle_scale: 1.5,
             ground_scale: 1.5,
-            edge_scale: 4.0,
+            edge_scale: 6.0,
             body_radius: 0.6,
             ground_margin: 0.6,
             min_clearance: 0.1,
