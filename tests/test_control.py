@@ -238,3 +238,14 @@ def test_sa_mda_rule(uh, px, py, th, on_disagree):
     # Static predicate: tilted past the limit or low above the ground is unsafe.
     if abs(th) > 0.6 or py - CTX["ground_y"] < 1.0 or px < 1.0 or px > 19.0:
         assert d["mode"] == "replaced"
+
+
+def test_docstring_examples_run():
+    import doctest
+
+    import sasc.control.controllers
+    import sasc.control.wrapper
+
+    for mod in (sasc.control.wrapper, sasc.control.controllers):
+        failed, tried = doctest.testmod(mod, raise_on_error=False)
+        assert tried > 0 and failed == 0, mod.__name__
