@@ -11,7 +11,7 @@
 
 use std::sync::Arc;
 
-use nalgebra::{DMatrix, SymmetricEigen};
+use nalgebra::{DMatrix, DMatrixView, SymmetricEigen};
 
 use super::basis::Basis;
 use super::model::{FitMeta, KoopmanModel, ModelInput};
@@ -53,19 +53,19 @@ impl Sums {
 }
 
 /// Accumulates transitions `t0..t1` of one trajectory (flat arrays).
+///
+/// Each block of psi rows is written row-major straight from `Basis::eval`,
+/// which is the column-major d x rows matrix Q; then G += Q Q^T and
+/// A += Q Y^T go through nalgebra's `gemm` (matrixmultiply, strided views;
+/// `gemm_tr` would fall back to column dot products).
 fn accumulate(basis: &dyn Basis, states: &[f64], actions: &[f64], t0: usize, t1: usize) -> Sums {
     let d = basis.dim();
     let mut sums = Sums::zeros(d);
-    let mut psi_blk = DMatrix::<f64>::zeros(BLOCK, d);
-    let mut dx_blk = DMatrix::<f64>::zeros(BLOCK, STATE_DIM);
-    let mut row = vec![0.0; d];
+    let mut psi = vec![0.0; BLOCK * d];
+    let mut dx = vec![0.0; BLOCK * STATE_DIM];
     let mut t = t0;
     while t < t1 {
         let rows = (t1 - t).min(BLOCK);
-        if rows < BLOCK {
-            psi_blk = DMatrix::zeros(rows, d);
-            dx_blk = DMatrix::zeros(rows, STATE_DIM);
-        }
         for r in 0..rows {
             let k = t + r;
             let x: [f64; STATE_DIM] = states[k * STATE_DIM..(k + 1) * STATE_DIM]
@@ -74,17 +74,27 @@ fn accumulate(basis: &dyn Basis, states: &[f64], actions: &[f64], t0: usize, t1:
             let u: [f64; ACTION_DIM] = actions[k * ACTION_DIM..(k + 1) * ACTION_DIM]
                 .try_into()
                 .expect("slice of ACTION_DIM");
-            basis.eval(&x, &u, &mut row);
-            for (j, v) in row.iter().enumerate() {
-                psi_blk[(r, j)] = *v;
-                sums.sum_psi[j] += v;
+            let row = &mut psi[r * d..(r + 1) * d];
+            basis.eval(&x, &u, row);
+            for (s, v) in sums.sum_psi.iter_mut().zip(row.iter()) {
+                *s += v;
             }
+            let next = &states[(k + 1) * STATE_DIM..(k + 2) * STATE_DIM];
             for i in 0..STATE_DIM {
-                dx_blk[(r, i)] = states[(k + 1) * STATE_DIM + i] - x[i];
+                dx[r * STATE_DIM + i] = next[i] - x[i];
             }
         }
-        sums.g.gemm_tr(1.0, &psi_blk, &psi_blk, 1.0);
-        sums.a.gemm_tr(1.0, &psi_blk, &dx_blk, 1.0);
+        let q = DMatrixView::from_slice(&psi[..rows * d], d, rows);
+        let qt = DMatrixView::from_slice_with_strides(&psi[..rows * d], rows, d, d, 1);
+        let yt = DMatrixView::from_slice_with_strides(
+            &dx[..rows * STATE_DIM],
+            rows,
+            STATE_DIM,
+            STATE_DIM,
+            1,
+        );
+        sums.g.gemm(1.0, &q, &qt, 1.0);
+        sums.a.gemm(1.0, &q, &yt, 1.0);
         sums.n += rows;
         t += rows;
     }
