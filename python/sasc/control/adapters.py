@@ -67,8 +67,8 @@ def box2d_lander_adapter(obs: Any, info: dict, env: Any) -> tuple[np.ndarray, di
 
 
 def sasc_adapter(obs: Any, info: dict, env: Any) -> tuple[np.ndarray, dict]:
-    """Adapter for the sasc lander envs: the observation's first six entries
-    are the physical state and ``info["safety_context"]`` is the context.
+    """Adapter for the sasc lander envs: the physical state (the observation,
+    or exactly from ``env.unwrapped.core.state``) and ``info["safety_context"]``.
 
     Args:
         obs: the observation.
@@ -80,8 +80,11 @@ def sasc_adapter(obs: Any, info: dict, env: Any) -> tuple[np.ndarray, dict]:
     """
     if "safety_context" not in info:
         raise ValueError("info: expected a 'safety_context' entry (a sasc lander env)")
-    physical = getattr(env.unwrapped, "physical_state", None)
-    state = np.asarray(physical() if callable(physical) else obs, dtype=float)[:6]
+    # The observation is the physical state in float32; the Rust core holds
+    # it in float64, so read that when the env exposes it.
+    core = getattr(env.unwrapped, "core", None)
+    exact = getattr(core, "state", None) if core is not None else None
+    state = np.asarray(exact if exact is not None else obs, dtype=float)[:6]
     return state, info["safety_context"]
 
 
