@@ -59,7 +59,7 @@ impl Default for SafetyCost {
             w_omega: 10.0,
             barrier_weight: 1.0,
             order: 8,
-            obstacle_scale: 1.5,
+            obstacle_scale: 2.0,
             ground_scale: 1.5,
             edge_scale: 6.0,
             body_radius: 0.6,
