@@ -210,11 +210,9 @@ mod tests {
                 xp[j] += h;
                 xm[j] -= h;
                 let fd = (c.eval(&xp, t, &cx) - c.eval(&xm, t, &cx)) / (2.0 * h);
-                assert!(
-                    (fd - g[j]).abs() <= 1e-5 * (1.0 + fd.abs()),
-                    "dim {j}: fd {fd} vs {}",
-                    g[j]
-                );
+                // Round-off of the central difference grows with the cost's magnitude.
+                let tol = 1e-5 * (1.0 + fd.abs()) + 1e-14 * l.abs() / h;
+                assert!((fd - g[j]).abs() <= tol, "dim {j}: fd {fd} vs {}", g[j]);
             }
         }
     }
