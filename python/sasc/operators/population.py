@@ -46,6 +46,8 @@ class PopulationConfig:
         aim_sd_range: Gap aiming-error std range (m).
         prior_weight_range: Seconds of flight the prior beliefs are worth.
         practice_tau_range: Flight time over which naive flaws fade (s).
+        anticipation_range: Naive share of the delay compensated by extrapolation.
+        sprint_range: Extra speed at the finish line (multiple of the cruise speed).
     """
 
     overgain_median: float = 0.6
@@ -54,7 +56,7 @@ class PopulationConfig:
     lapse_logsd: float = 0.5
     noise_median: float = 0.1
     noise_logsd: float = 0.4
-    speed_median: float = 3.0
+    speed_median: float = 2.0
     speed_logsd: float = 0.3
     side_belief_median: float = 0.7
     side_belief_logsd: float = 0.25
@@ -67,6 +69,8 @@ class PopulationConfig:
     aim_sd_range: tuple[float, float] = (0.1, 0.5)
     prior_weight_range: tuple[float, float] = (30.0, 120.0)
     practice_tau_range: tuple[float, float] = (150.0, 450.0)
+    anticipation_range: tuple[float, float] = (0.0, 0.6)
+    sprint_range: tuple[float, float] = (0.0, 1.5)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -137,6 +141,8 @@ def make_participant(
         practice_tau_s=uni(c.practice_tau_range),
         dodge_up=uni((0.4, 1.0)),
         wait_prob=uni((0.0, 0.4)),
+        anticipation=uni(c.anticipation_range),
+        sprint=uni(c.sprint_range),
     )
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import random
+from collections import deque
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
@@ -35,8 +36,8 @@ from sasc.operators.skill import GRAVITY, SkillState, practice_factor
 #: acceleration per unit power (m/s^2) and side angular acceleration per unit power
 #: (rad/s^2, a positive side command spins clockwise). Used only to express an
 #: operator's prior beliefs as ratios; the operator never reads the truth while flying.
-TRUE_A_MAIN = 18.4
-TRUE_B_SIDE = -5.0
+TRUE_A_MAIN = 17.5
+TRUE_B_SIDE = -4.94
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,10 @@ class OperatorParams:
         practice_tau_s: Flight time over which naive flaws fade (s).
         dodge_up: Probability it climbs over (rather than ducks under) a moving obstacle.
         wait_prob: Probability it waits for a moving obstacle instead of dodging.
+        sprint: Extra speed wanted at the finish line, as a multiple of the cruise
+            speed (people speed up when the line is near).
+        anticipation: Naive share of its own delay it compensates by extrapolating
+            what it sees (1 = all); the rest is learnt with practice.
     """
 
     participant: int = 0
@@ -88,6 +93,8 @@ class OperatorParams:
     practice_tau_s: float = 200.0
     dodge_up: float = 0.7
     wait_prob: float = 0.2
+    anticipation: float = 0.5
+    sprint: float = 0.5
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -99,7 +106,7 @@ class OperatorParams:
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise InvalidArgumentError(f"OperatorParams.{name} must be > 0")
-        for name in ("bang_bang", "stuck_prob", "dodge_up", "wait_prob"):
+        for name in ("bang_bang", "stuck_prob", "dodge_up", "wait_prob", "anticipation"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise InvalidArgumentError(f"OperatorParams.{name} must lie in [0, 1]")
         if self.tick_steps < 1:
@@ -124,9 +131,9 @@ class OperatorParams:
 # Cascade gains of a skilled pilot (1/s); the flaws act on top of these.
 _K_Y = 0.8  # height error -> vertical speed
 _VY_MAX = 3.0
-_K_V = 1.6  # velocity error -> acceleration
-_K_TH = 3.0  # tilt error -> spin rate
-_K_OM = 5.0  # spin-rate error -> angular acceleration
+_K_V = 1.2  # velocity error -> acceleration
+_K_TH = 2.0  # tilt error -> spin rate
+_K_OM = 4.0  # spin-rate error -> angular acceleration
 _DODGE_HORIZON_S = 3.0
 
 
@@ -151,7 +158,8 @@ class SimulatedOperator:
         self._delay_steps = max(0, int(round(params.delay_s / DT)))
         self._route: Route | None = None
         self._rng = random.Random(params.seed)
-        self._buf: list[tuple[float, ...]] = []
+        self._buf: deque[list[float]] = deque(maxlen=self._delay_steps + 1)
+        self._tick = params.tick_steps
         self._step = 0
         self._cmd = (-1.0, 0.0)
         self._lapse_left = 0.0
@@ -172,7 +180,9 @@ class SimulatedOperator:
         obstacles = episode_info.get("obstacles")
         obs = [] if obstacles is None else np.asarray(obstacles, dtype=float).tolist()
         static = [(o[0], o[1], o[2]) for o in obs if o[3] == 0.0 and o[4] == 0.0]
-        x0 = float(episode_info.get("start_x", bounds[0] + 4.0))
+        self._n_static = len(static)
+        x0 = float(episode_info.get("start_x", bounds[0] + 6.0))
+        self._x0 = min(x0, self._finish - 1.0)
         self._route = plan_route(
             x0,
             self._finish,
@@ -183,7 +193,7 @@ class SimulatedOperator:
             p.margin,
             aim_offset=self._rng.gauss(0.0, p.aim_sd),
         )
-        self._buf = []
+        self._buf = deque(maxlen=self._delay_steps + 1)
         self._step = 0
         self._cmd = (-1.0, 0.0)
         self._lapse_left = 0.0
@@ -193,20 +203,39 @@ class SimulatedOperator:
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         """Stick command for this step (held between control ticks)."""
+        s = [float(v) for v in obs]
+        t = float(info.get("time", self._step * DT))
+        return np.array(self.command(s, info.get("obstacles"), t))
+
+    def command(self, s: list[float], obstacles: Any, t: float) -> tuple[float, float]:
+        """The fast form of :meth:`act` (the study loop calls this every step).
+
+        Args:
+            s: The current state ``[x, y, theta, vx, vy, omega]`` (floats).
+            obstacles: The obstacles on screen, array ``(k, 5)`` or None.
+            t: Episode time (s).
+
+        Returns:
+            ``(main, side)`` in ``[-1, 1]``.
+        """
         if self._route is None:
-            self.reset(info)
+            raise InvalidArgumentError("call reset(episode_info) before command/act")
         buf = self._buf
-        buf.append(tuple(obs.tolist()))
-        if len(buf) > self._delay_steps + 1:
-            del buf[0]
-        if self._step % self.params.tick_steps == 0:
-            self._cmd = self._decide(buf[0], info)
+        buf.append(s)
+        if self._step % self._tick == 0:
+            self._cmd = self._decide(buf[0], obstacles, t)
         self._step += 1
-        return np.array(self._cmd)
+        return self._cmd
 
     def observe(self, transition: Transition) -> None:
         """Learn from one flown step."""
         self.skill.learn(transition)
+
+    def learn_step(
+        self, s0: list[float], main: float, side: float, s1: list[float], airborne: bool
+    ) -> None:
+        """The fast form of :meth:`observe` (one step of ``DT`` seconds)."""
+        self.skill.learn_raw(s0, main, side, s1, DT, airborne)
 
     def end_trial(self, outcome: str | None) -> None:
         """Count the trial; the route is planned afresh next time."""
@@ -226,7 +255,7 @@ class SimulatedOperator:
         self.skill = SkillState.from_dict(state)
 
     # ---------------------------------------------------------------- pilot
-    def _decide(self, s: tuple[float, ...], info: dict[str, Any]) -> tuple[float, float]:
+    def _decide(self, s: list[float], obstacles: Any, t: float) -> tuple[float, float]:
         p, rng = self.params, self._rng
         period = p.tick_steps * DT
         practice = practice_factor(self.skill.flight_time, p.practice_tau_s)
@@ -242,15 +271,22 @@ class SimulatedOperator:
             return self._cmd if self._lapse_stuck else (-1.0, 0.0)
 
         x, y, th, vx, vy, om = s
-        assert self._route is not None
+        # Anticipation: extrapolate the delayed view over (part of) the delay. Naive
+        # operators act on what they see; practice teaches them to lead.
+        lead = p.delay_s * (1.0 - (1.0 - p.anticipation) * practice)
+        x += vx * lead
+        y += vy * lead
+        th += om * lead
         y_ref, slope = self._route.height(x)
-        vx_ref = p.cruise_speed * min(1.0, max(0.0, (y - self._ground - 0.8) / 2.0))
+        # Impatience: cruise speed, and a sprint that grows towards the finish line.
+        progress = min(1.0, max(0.0, (x - self._x0) / (self._finish - self._x0)))
+        vx_ref = p.cruise_speed * (1.0 + p.sprint * progress * progress)
+        vx_ref *= min(1.0, max(0.0, (y - self._ground - 0.8) / 2.0))
         if x > self._finish + 2.0:
             vx_ref = 0.0
         # Moving obstacles: climb over, duck under or wait.
-        obstacles = info.get("obstacles")
-        if obstacles is not None and len(obstacles):
-            y_ref, vx_ref = self._dodge_moving(x, y, vx_ref, y_ref, obstacles, info)
+        if obstacles is not None and len(obstacles) > self._n_static:
+            y_ref, vx_ref = self._dodge_moving(x, y, vx_ref, y_ref, obstacles, t)
 
         vy_ref = _K_Y * (y_ref - y) + slope * vx
         vy_ref = min(_VY_MAX, max(-_VY_MAX, vy_ref))
@@ -290,10 +326,9 @@ class SimulatedOperator:
         vx_ref: float,
         y_ref: float,
         obstacles: Any,
-        info: dict[str, Any],
+        t: float,
     ) -> tuple[float, float]:
         p = self.params
-        t = float(info.get("time", self._step * DT))
         if self._dodge is not None and t > self._dodge[1]:
             self._dodge = None
         for o in obstacles.tolist() if hasattr(obstacles, "tolist") else obstacles:

@@ -20,11 +20,12 @@ per trial: that, not a label, is what makes shared-first operators better later.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 from sasc.errors import InvalidArgumentError
-from sasc.operators.base import Transition, engine_power
+from sasc.operators.base import Transition
 
 #: Gravity the operator takes as known (people know how things fall), m/s^2.
 GRAVITY = 10.0
@@ -101,22 +102,47 @@ class SkillState:
 
     def learn(self, tr: Transition) -> None:
         """Update the model and practice from one flown step."""
-        if not tr.airborne:
+        self.learn_raw(tr.state, tr.action[0], tr.action[1], tr.next_state, tr.dt, tr.airborne)
+
+    def learn_raw(
+        self,
+        s0: Sequence[float],
+        main: float,
+        side: float,
+        s1: Sequence[float],
+        dt: float,
+        airborne: bool,
+    ) -> None:
+        """:meth:`learn` without building a :class:`Transition` (the study's hot loop).
+
+        Args:
+            s0: State before the step.
+            main: Applied main stick command.
+            side: Applied side stick command.
+            s1: State after the step.
+            dt: Step length (s).
+            airborne: Whether the lander was free of ground contact.
+        """
+        if not airborne:
             return
-        s0, s1, dt = tr.state, tr.next_state, tr.dt
-        pm, ps = engine_power(tr.action[0], tr.action[1])
         self.flight_time += dt
-        # Thrust along body-up: the vertical acceleration beyond gravity is a_main*pm*cos.
-        c = math.cos(s0[2])
-        u = pm * c
-        if u > 0.05:
-            ay = (s1[4] - s0[4]) / dt + GRAVITY
-            if math.isfinite(ay):
-                self.a_main.update(u, ay)
-        if ps != 0.0:
+        # Gymnasium's stick -> engine mapping (see base.engine_power), inlined.
+        if main > 0.0:
+            # Thrust along body-up: vertical acceleration beyond gravity = a_main pm cos.
+            u = (min(main, 1.0) + 1.0) * 0.5 * math.cos(s0[2])
+            if u > 0.05:
+                ay = (s1[4] - s0[4]) / dt + GRAVITY
+                if math.isfinite(ay):
+                    am = self.a_main
+                    am.num += u * ay
+                    am.den += u * u
+        if side > 0.5 or side < -0.5:
+            ps = min(side, 1.0) if side > 0.0 else max(side, -1.0)
             alpha = (s1[5] - s0[5]) / dt
             if math.isfinite(alpha):
-                self.b_side.update(ps, alpha)
+                bs = self.b_side
+                bs.num += ps * alpha
+                bs.den += ps * ps
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form (the RLS sufficient statistics and counters)."""

@@ -1,10 +1,22 @@
 """One study trial: a participant flies one env under one paradigm.
 
-:func:`run_trial` is what the study runner calls. It builds the env for the trial's
-layout (seeded), wraps it with safety-aware shared control for the ``"shared"``
-paradigm, restores the participant's learning state, flies until an outcome or the
-time limit, and returns the trial record, the trajectory arrays of
-``docs/CONTRACTS.md`` and the operator's new learning state.
+:func:`run_trial` is what the study runner calls. It restores the participant's
+learning state, flies the trial's layout (seeded) under user-only or safety-aware
+shared control until an outcome or the time limit, and returns the trial record, the
+trajectory arrays of ``docs/CONTRACTS.md`` and the operator's new learning state.
+
+Two loops fly an operator:
+
+* :func:`fly_layout` (used by the study) drives the Rust core
+  (``sasc._sasc.LanderCore``) directly with its own step limit, and for the shared
+  paradigm calls ``sasc._sasc.SafetyController.decide`` itself — the same decisions the
+  ``sasc.control.SharedControl`` wrapper makes, without Gymnasium's wrapper stack and
+  its per-step dicts;
+* :func:`fly` flies any Gymnasium env with the sasc info contract (a window for a
+  person, a wrapped env, a custom layout).
+
+Both reset the core from the same seed derivation as ``LanderEnv.reset(seed=...)``, so
+a user-only trial is the same flight through either loop.
 """
 
 from __future__ import annotations
@@ -15,9 +27,10 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.utils import seeding
 
 from sasc.errors import InvalidArgumentError
-from sasc.operators.base import Operator, Transition, visible_info
+from sasc.operators.base import DT, Operator, Transition, visible_info
 from sasc.operators.population import PopulationConfig, make_participant
 from sasc.operators.simulated import OperatorParams, SimulatedOperator
 
@@ -31,16 +44,33 @@ PARADIGMS = ("user", "shared")
 MODE_CODES = {"accepted": 0, "blocked": 1, "replaced": 2}
 #: Default trial time limit (s) when neither the spec nor the config sets one.
 DEFAULT_MAX_TIME_S = 60.0
+_NO_OBSTACLES = np.zeros((0, 5))
 
 
-def _spec_get(spec: Any, name: str, default: Any = None) -> Any:
-    if isinstance(spec, Mapping):
-        return spec.get(name, default)
-    return getattr(spec, name, default)
+def _check_keys(env_key: str, paradigm: str) -> None:
+    if env_key not in ENV_IDS:
+        raise InvalidArgumentError(f"env must be one of {sorted(ENV_IDS)}, got {env_key!r}")
+    if paradigm not in PARADIGMS:
+        raise InvalidArgumentError(f"paradigm must be one of {PARADIGMS}, got {paradigm!r}")
+
+
+def _max_steps(max_time_s: float) -> int:
+    if not (math.isfinite(max_time_s) and max_time_s > 0.0):
+        raise InvalidArgumentError(f"max_time_s must be finite and > 0, got {max_time_s}")
+    return max(1, int(math.ceil(max_time_s / DT - 1e-9)))
+
+
+def core_seed(seed: int) -> int:
+    """The Rust core's episode seed for a Gymnasium reset seed (as ``LanderEnv.reset``)."""
+    rng, _ = seeding.np_random(int(seed))
+    return int(rng.integers(0, 2**63 - 1))
 
 
 def make_env(env_key: str, paradigm: str, config: Mapping[str, Any] | None = None) -> gym.Env:
-    """Build the env of one trial, wrapped with shared control when asked.
+    """Build the Gymnasium env of one trial, wrapped with shared control when asked.
+
+    The study itself flies the core directly (:func:`fly_layout`); this is for people
+    at a window and for anything that wants the Gymnasium interface.
 
     Args:
         env_key: "open", "moving" or "passage".
@@ -51,10 +81,7 @@ def make_env(env_key: str, paradigm: str, config: Mapping[str, Any] | None = Non
     Returns:
         The env.
     """
-    if env_key not in ENV_IDS:
-        raise InvalidArgumentError(f"env must be one of {sorted(ENV_IDS)}, got {env_key!r}")
-    if paradigm not in PARADIGMS:
-        raise InvalidArgumentError(f"paradigm must be one of {PARADIGMS}, got {paradigm!r}")
+    _check_keys(env_key, paradigm)
     config = config or {}
     import sasc.envs  # noqa: F401  (registers the ids)
 
@@ -92,6 +119,144 @@ def participant_params(participant: int, config: Mapping[str, Any] | None) -> Op
     return make_participant(participant, int(config.get("population_seed", 0)), pcfg)
 
 
+class _Recorder:
+    """Preallocated trajectory arrays of one episode (CONTRACTS.md) plus clearance."""
+
+    def __init__(self, max_steps: int, state0: np.ndarray, obstacles0: np.ndarray, clear0: float):
+        self.states = np.empty((max_steps + 1, 6))
+        self.t = np.empty(max_steps + 1)
+        self.u_h = np.empty((max_steps, 2))
+        self.u_a = np.full((max_steps, 2), np.nan)
+        self.u = np.empty((max_steps, 2))
+        self.mode = np.zeros(max_steps, dtype=np.int8)
+        self.clear = np.empty(max_steps + 1)
+        self.obstacles = [obstacles0]
+        self.states[0] = state0
+        self.t[0] = 0.0
+        self.clear[0] = clear0
+
+    def finish(self, n: int) -> dict[str, np.ndarray]:
+        kmax = max(o.shape[0] for o in self.obstacles[: n + 1])
+        obs = np.full((n + 1, kmax, 5), np.nan)
+        if kmax:
+            for i, o in enumerate(self.obstacles[: n + 1]):
+                if o.shape[0]:
+                    obs[i, : o.shape[0]] = o
+        return {
+            "t": self.t[: n + 1].copy(),
+            "states": self.states[: n + 1].copy(),
+            "u_h": self.u_h[:n].copy(),
+            "u_a": self.u_a[:n].copy(),
+            "u": self.u[:n].copy(),
+            "mode": self.mode[:n].copy(),
+            "obstacles": obs,
+            "clearance": self.clear[: n + 1].copy(),
+        }
+
+
+def _scene_info(core: Any, layout: Mapping[str, Any], obstacles: np.ndarray) -> dict[str, Any]:
+    """What a person sees at the start of a trial (the visible keys of the env's info)."""
+    b = layout["bounds"]
+    return {
+        "time": 0.0,
+        "obstacles": obstacles,
+        "finish_x": float(layout["finish_x"]),
+        "safety_context": {
+            "ground_y": float(layout["ground_y"]),
+            "bounds": np.asarray(b, dtype=float),
+            "obstacles": obstacles,
+        },
+        "leg_contacts": tuple(core.leg_contacts),
+        "outcome": None,
+        "layout": layout.get("name"),
+    }
+
+
+def fly_layout(
+    core: Any,
+    operator: SimulatedOperator,
+    seed: int,
+    max_time_s: float,
+    controller: Any | None = None,
+) -> tuple[str | None, dict[str, np.ndarray]]:
+    """Fly one episode on a Rust lander core, optionally under shared control.
+
+    Args:
+        core: A ``sasc._sasc.LanderCore`` (reused across trials; reset here).
+        operator: The simulated participant.
+        seed: Episode seed (the same flight as ``LanderEnv.reset(seed=seed)``).
+        max_time_s: Time limit (s).
+        controller: A ``sasc._sasc.SafetyController`` for the shared paradigm, None
+            for user-only. Each step it decides on the state and scene before the
+            step, exactly as ``sasc.control.SharedControl`` does.
+
+    Returns:
+        ``(outcome, trajectory)``: outcome is None when the time ran out; trajectory
+        holds ``t, states, u_h, u_a, u, mode, obstacles`` plus ``clearance`` (T+1,),
+        the env's per-step hull-to-obstacle clearance (inf without obstacles).
+    """
+    import json
+
+    max_steps = _max_steps(max_time_s)
+    layout = json.loads(core.layout_json)
+    st = core.reset(core_seed(seed))
+    obstacles = core.obstacles()
+    operator.reset(_scene_info(core, layout, obstacles))
+    rec = _Recorder(max_steps, st, obstacles, core.clearance)
+    states, ts, u_h, u_a, u, mode, clear = (
+        rec.states,
+        rec.t,
+        rec.u_h,
+        rec.u_a,
+        rec.u,
+        rec.mode,
+        rec.clear,
+    )
+    obs_log = rec.obstacles
+    ctx = None
+    if controller is not None:
+        ctx = {
+            "ground_y": float(layout["ground_y"]),
+            "bounds": np.asarray(layout["bounds"], dtype=float),
+            "obstacles": obstacles,
+        }
+    command, learn, step = operator.command, operator.learn_step, core.step
+    act = np.empty(2)
+    s = st.tolist()
+    t = 0.0
+    outcome = None
+    n = 0
+    for k in range(max_steps):
+        m, sd = command(s, obstacles, t)
+        uh = u_h[k]
+        uh[0] = m
+        uh[1] = sd
+        if controller is None:
+            act[0] = m
+            act[1] = sd
+            u[k] = act
+        else:
+            ctx["obstacles"] = obstacles
+            d = controller.decide(st, ctx, uh)
+            act = d["u"]
+            u[k] = act
+            u_a[k] = d["u_a"]
+            mode[k] = MODE_CODES[d["mode"]]
+        st, _, outcome, _, t, legs, c, obstacles, _ = step(act)
+        states[k + 1] = st
+        ts[k + 1] = t
+        clear[k + 1] = c
+        obs_log.append(obstacles)
+        s1 = st.tolist()
+        learn(s, float(act[0]), float(act[1]), s1, not (legs[0] or legs[1]))
+        s = s1
+        n = k + 1
+        if outcome is not None:
+            break
+    operator.end_trial(outcome)
+    return outcome, rec.finish(n)
+
+
 def fly(
     env: gym.Env,
     operator: Operator,
@@ -99,58 +264,51 @@ def fly(
     max_time_s: float,
     on_step: Callable[[dict[str, Any]], None] | None = None,
 ) -> tuple[str | None, dict[str, np.ndarray]]:
-    """Fly one episode of ``env`` with ``operator`` and record its trajectory.
+    """Fly one episode of a Gymnasium env with ``operator`` and record its trajectory.
 
     Args:
-        env: A sasc lander env, optionally wrapped by ``SharedControl``.
+        env: A sasc lander env (any layout), optionally wrapped by ``SharedControl``.
         operator: Who flies.
         seed: Episode seed.
         max_time_s: Time limit (s); the episode also ends on the env's own truncation.
         on_step: Called with each step's info (e.g. to render).
 
     Returns:
-        ``(outcome, trajectory)``: outcome is None when the time ran out; trajectory
-        holds the arrays ``t, states, u_h, u_a, u, mode, obstacles`` of CONTRACTS.md
-        plus ``clearance`` (T+1,) from the env's info (inf without obstacles).
+        As :func:`fly_layout`.
     """
+    max_steps = _max_steps(max_time_s)
     obs, info = env.reset(seed=int(seed))
     operator.reset(visible_info(info))
-    dt = float(getattr(env.unwrapped, "dt", 0.02))
-    max_steps = max(1, int(math.ceil(max_time_s / dt)))
-    states = np.empty((max_steps + 1, 6))
-    ts = np.empty(max_steps + 1)
-    u_h = np.empty((max_steps, 2))
-    u_a = np.full((max_steps, 2), np.nan)
-    u = np.empty((max_steps, 2))
-    mode = np.zeros(max_steps, dtype=np.int8)
-    clear = np.full(max_steps + 1, np.inf)
-    clear[0] = float(info.get("clearance", math.inf))
-    obstacles = [np.asarray(info.get("obstacles", np.zeros((0, 5))), dtype=float)]
-    states[0] = obs
-    ts[0] = float(info.get("time", 0.0))
-    s = tuple(obs.tolist())
+    rec = _Recorder(
+        max_steps,
+        np.asarray(obs, dtype=float),
+        np.asarray(info.get("obstacles", _NO_OBSTACLES), dtype=float),
+        float(info.get("clearance", math.inf)),
+    )
+    s = tuple(float(v) for v in obs)
     outcome = None
     n = 0
     for k in range(max_steps):
         a = operator.act(obs, visible_info(info))
         obs, _, terminated, truncated, info = env.step(a)
-        u_h[k] = a
+        rec.u_h[k] = a
         applied = info.get("u")
         if applied is not None:
-            u[k] = applied
-            ua = info.get("u_a")
-            if ua is not None:
-                u_a[k] = ua
-            mode[k] = MODE_CODES.get(info.get("mode", "accepted"), 0)
+            rec.u[k] = applied
+            if info.get("u_a") is not None:
+                rec.u_a[k] = info["u_a"]
+            rec.mode[k] = MODE_CODES.get(info.get("mode", "accepted"), 0)
         else:
-            u[k] = np.clip(a, -1.0, 1.0)
-        states[k + 1] = obs
-        ts[k + 1] = float(info.get("time", (k + 1) * dt))
-        clear[k + 1] = info.get("clearance", math.inf)
-        obstacles.append(np.asarray(info.get("obstacles", np.zeros((0, 5))), dtype=float))
-        s1 = tuple(obs.tolist())
+            rec.u[k] = np.clip(a, -1.0, 1.0)
+        rec.states[k + 1] = obs
+        rec.t[k + 1] = float(info.get("time", (k + 1) * DT))
+        rec.clear[k + 1] = float(info.get("clearance", math.inf))
+        rec.obstacles.append(np.asarray(info.get("obstacles", _NO_OBSTACLES), dtype=float))
+        s1 = tuple(float(v) for v in obs)
         legs = info.get("leg_contacts", (False, False))
-        operator.observe(Transition(s, (float(u[k, 0]), float(u[k, 1])), s1, dt, not any(legs)))
+        operator.observe(
+            Transition(s, (float(rec.u[k, 0]), float(rec.u[k, 1])), s1, DT, not any(legs))
+        )
         s = s1
         n = k + 1
         if on_step is not None:
@@ -159,22 +317,7 @@ def fly(
             outcome = info.get("outcome")
             break
     operator.end_trial(outcome)
-    kmax = max((o.shape[0] for o in obstacles), default=0)
-    obs_arr = np.full((n + 1, kmax, 5), np.nan)
-    for i, o in enumerate(obstacles[: n + 1]):
-        if o.size:
-            obs_arr[i, : o.shape[0]] = o
-    traj = {
-        "t": ts[: n + 1].copy(),
-        "states": states[: n + 1].copy(),
-        "u_h": u_h[:n].copy(),
-        "u_a": u_a[:n].copy(),
-        "u": u[:n].copy(),
-        "mode": mode[:n].copy(),
-        "obstacles": obs_arr,
-        "clearance": clear[: n + 1].copy(),
-    }
-    return outcome, traj
+    return outcome, rec.finish(n)
 
 
 def _options(config: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -184,6 +327,44 @@ def _options(config: Mapping[str, Any] | None) -> dict[str, Any]:
     if "population_seed" not in opts and "seed" in config:
         opts["population_seed"] = config["seed"]
     return {**config, **opts}
+
+
+# Per-process caches: a worker flies many trials; cores and controllers are reusable
+# (a core is reset per trial; the controller keeps no state between decisions).
+_CORES: dict[str, Any] = {}
+_CONTROLLERS: dict[tuple[str, str], Any] = {}
+
+
+def trial_core(env_key: str) -> Any:
+    """The (cached, per process) Rust core of a study env."""
+    core = _CORES.get(env_key)
+    if core is None:
+        from sasc import _sasc
+
+        core = _sasc.LanderCore(_sasc.preset_layout(env_key))
+        _CORES[env_key] = core
+    return core
+
+
+def trial_controller(env_key: str, shared_kwargs: Mapping[str, Any] | None = None) -> Any:
+    """The (cached) safety controller of a study env: ``sasc.control``'s default model.
+
+    Args:
+        env_key: "open", "moving" or "passage".
+        shared_kwargs: ``SafetyController`` options (docs/control.md).
+    """
+    import json
+
+    kwargs = dict(shared_kwargs or {})
+    key = (env_key, json.dumps(kwargs, sort_keys=True))
+    ctrl = _CONTROLLERS.get(key)
+    if ctrl is None:
+        from sasc._sasc import SafetyController
+        from sasc.control import default_model
+
+        ctrl = SafetyController(default_model(env_key), **kwargs)
+        _CONTROLLERS[key] = ctrl
+    return ctrl
 
 
 def run_trial(
@@ -197,78 +378,37 @@ def run_trial(
         operator_state: The participant's state from its previous trial (None: naive).
         config: Study config; its ``options`` (or top level) may set the participant
             traits (see :func:`participant_params`; ``population_seed`` defaults to the
-            study ``seed``), ``max_time_s``, ``env_kwargs``, ``shared_kwargs``.
+            study ``seed``), ``max_time_s`` and ``shared_kwargs``.
 
     Returns:
-        ``(record, trajectory, new_operator_state)``.
+        ``(record, trajectory, new_operator_state)``; the record has exactly
+        ``sasc.study.storage.RECORD_COLUMNS``, outcome ``"timeout"`` when time ran out.
     """
+    from sasc.study.storage import trial_metrics
+
+    def get(name: str, default: Any = None) -> Any:
+        if isinstance(spec, Mapping):
+            return spec.get(name, default)
+        return getattr(spec, name, default)
+
     config = _options(config)
-    participant = int(_spec_get(spec, "participant", 0))
-    env_key = str(_spec_get(spec, "env"))
-    paradigm = str(_spec_get(spec, "paradigm"))
-    seed = int(_spec_get(spec, "seed", 0))
-    max_time = float(
-        _spec_get(spec, "max_time_s", None) or config.get("max_time_s", DEFAULT_MAX_TIME_S)
-    )
+    participant = int(get("participant", 0))
+    env_key, paradigm = str(get("env")), str(get("paradigm"))
+    _check_keys(env_key, paradigm)
+    seed = int(get("seed", 0))
+    max_time = float(get("max_time_s") or config.get("max_time_s", DEFAULT_MAX_TIME_S))
     params = participant_params(participant, config)
     skill = None
     if operator_state is not None:
         skill = operator_state.get("skill", operator_state)
     operator = SimulatedOperator(params, skill)
-    env = make_env(env_key, paradigm, config)
-    try:
-        outcome, traj = fly(env, operator, seed, max_time)
-    finally:
-        env.close()
-    clearance = traj.pop("clearance", None)
-    record = trial_record(outcome, traj, clearance)
+    controller = None
+    if paradigm == "shared":
+        controller = trial_controller(env_key, config.get("shared_kwargs"))
+    outcome, traj = fly_layout(trial_core(env_key), operator, seed, max_time, controller)
+    clearance = traj.pop("clearance")
+    record = trial_metrics(traj, outcome or "timeout", clearance=clearance)
     return record, traj, {"params": params.to_dict(), "skill": operator.get_state()}
-
-
-def trial_record(
-    outcome: str | None, traj: dict[str, np.ndarray], clearance: np.ndarray | None = None
-) -> dict[str, Any]:
-    """The trial's metric columns (``sasc.study.storage.RECORD_COLUMNS``).
-
-    Uses ``sasc.study.storage.trial_metrics`` when the study room provides it; until then
-    :func:`_provisional_metrics` (the same columns; to be deleted then).
-
-    Args:
-        outcome: The env's outcome, None when the time ran out (stored as "timeout").
-        traj: The trajectory arrays.
-        clearance: Per-step clearance from the env's info (optional).
-    """
-    out = outcome if outcome is not None else "timeout"
-    try:
-        from sasc.study.storage import trial_metrics
-    except ImportError:
-        return _provisional_metrics(traj, out, clearance)
-    return trial_metrics(traj, out, clearance=clearance)
-
-
-def _provisional_metrics(
-    traj: dict[str, np.ndarray], outcome: str, clearance: np.ndarray | None
-) -> dict[str, Any]:
-    """Paper Table 1 metrics until the study room's function lands (same columns)."""
-    st = traj["states"]
-    last = st[-1]
-    n = len(traj["mode"])
-    counts = np.bincount(traj["mode"].astype(np.int64), minlength=3) if n else np.zeros(3)
-    heading = (float(last[2]) + math.pi) % (2.0 * math.pi) - math.pi
-    finite = clearance[np.isfinite(clearance)] if clearance is not None else np.zeros(0)
-    return {
-        "outcome": outcome,
-        "success": int(outcome == "success"),
-        "path_length": float(np.hypot(np.diff(st[:, 0]), np.diff(st[:, 1])).sum()),
-        "trial_time": float(traj["t"][-1] - traj["t"][0]),
-        "final_speed": float(math.hypot(last[3], last[4])),
-        "final_heading_deg": abs(math.degrees(heading)),
-        "min_clearance": float(finite.min()) if finite.size else math.inf,
-        "frac_accepted": float(counts[0] / n) if n else 0.0,
-        "frac_blocked": float(counts[1] / n) if n else 0.0,
-        "frac_replaced": float(counts[2] / n) if n else 0.0,
-        "n_steps": n,
-    }
 
 
 __all__ = [
@@ -276,9 +416,12 @@ __all__ = [
     "ENV_IDS",
     "MODE_CODES",
     "PARADIGMS",
+    "core_seed",
     "fly",
+    "fly_layout",
     "make_env",
     "participant_params",
     "run_trial",
-    "trial_record",
+    "trial_controller",
+    "trial_core",
 ]
