@@ -17,16 +17,14 @@ from __future__ import annotations
 
 import itertools
 import json
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
-
-import gymnasium as gym
 
 from sasc.errors import InvalidArgumentError
 from sasc.operators.population import PopulationConfig, make_population
 from sasc.operators.simulated import SimulatedOperator
-from sasc.operators.trial import ENV_IDS, fly, make_env
+from sasc.operators.trial import ENV_IDS, fly_layout, trial_core
 
 #: Paper Table 2, "user-only first": success rate per env of naive operators.
 TARGETS = {"open": 0.67, "moving": 0.35, "passage": 0.00}
@@ -53,10 +51,6 @@ class CalibrationPoint:
     score: float
 
 
-def _default_env_factory(env_key: str) -> gym.Env:
-    return make_env(env_key, "user")
-
-
 def naive_user_success(
     config: PopulationConfig,
     n: int = 10,
@@ -64,9 +58,11 @@ def naive_user_success(
     trials_per_env: int = 10,
     max_time_s: float = 60.0,
     envs: Sequence[str] = tuple(ENV_IDS),
-    env_factory: Callable[[str], gym.Env] | None = None,
 ) -> dict[str, float]:
     """Success rate per env of a naive population flying user-only (Group A's block).
+
+    Every participant flies ``trials_per_env`` trials per env, envs in one of the six
+    orders (cycled over participants), its skill carried across all its trials.
 
     Args:
         config: Trait distributions.
@@ -74,29 +70,26 @@ def naive_user_success(
         seed: Population seed (also seeds the episodes).
         trials_per_env: Trials per env per participant (paper: 10).
         max_time_s: Trial time limit (s).
-        envs: Env keys to fly (in counterbalanced order per participant).
-        env_factory: Builds the user-only env for a key (default: the sasc envs).
+        envs: Env keys to fly.
 
     Returns:
         Env key -> success rate.
     """
     if n < 1 or trials_per_env < 1:
         raise InvalidArgumentError("n and trials_per_env must be >= 1")
-    factory = env_factory or _default_env_factory
-    built = {k: factory(k) for k in envs}
+    for k in envs:
+        if k not in ENV_IDS:
+            raise InvalidArgumentError(f"envs must be among {sorted(ENV_IDS)}, got {k!r}")
     wins = dict.fromkeys(envs, 0)
-    try:
-        for p in make_population(n, seed, config):
-            op = SimulatedOperator(p)
-            order = [k for k in _ORDERS[p.participant % len(_ORDERS)] if k in built]
-            for e_i, key in enumerate(order):
-                for t in range(trials_per_env):
-                    ep_seed = seed * 100_000 + p.participant * 1000 + e_i * 100 + t
-                    outcome, _ = fly(built[key], op, ep_seed, max_time_s)
-                    wins[key] += outcome == "success"
-    finally:
-        for env in built.values():
-            env.close()
+    for p in make_population(n, seed, config):
+        op = SimulatedOperator(p)
+        order = [k for k in _ORDERS[p.participant % len(_ORDERS)] if k in wins]
+        for e_i, key in enumerate(order):
+            core = trial_core(key)
+            for t in range(trials_per_env):
+                ep_seed = seed * 100_000 + p.participant * 1000 + e_i * 100 + t
+                outcome, _ = fly_layout(core, op, ep_seed, max_time_s)
+                wins[key] += outcome == "success"
     return {k: wins[k] / (n * trials_per_env) for k in envs}
 
 
@@ -105,9 +98,16 @@ def score(success: Mapping[str, float]) -> float:
     return float(sum((success[k] - TARGETS[k]) ** 2 for k in success if k in TARGETS))
 
 
+def _evaluate(args: tuple[PopulationConfig, dict[str, Any]]) -> CalibrationPoint:
+    cfg, kwargs = args
+    success = naive_user_success(cfg, **kwargs)
+    return CalibrationPoint(cfg, success, score(success))
+
+
 def calibrate(
     grid: Mapping[str, Sequence[float]],
     base: PopulationConfig | None = None,
+    workers: int = 1,
     **kwargs: Any,
 ) -> list[CalibrationPoint]:
     """Grid search over population knobs; best first.
@@ -115,34 +115,57 @@ def calibrate(
     Args:
         grid: Knob name (a :class:`PopulationConfig` field) -> values to try.
         base: Config the grid modifies (default: the current defaults).
+        workers: Processes to evaluate points in (1: in this process).
         **kwargs: Passed to :func:`naive_user_success`.
 
     Returns:
-        Every evaluated point, sorted by score.
+        Every evaluated point, sorted by score (ties keep grid order).
     """
     base = base or PopulationConfig()
     names = list(grid)
     for name in names:
         if not hasattr(base, name):
             raise InvalidArgumentError(f"unknown PopulationConfig knob {name!r}")
-    points = []
-    for values in itertools.product(*(grid[k] for k in names)):
-        cfg = replace(base, **dict(zip(names, values, strict=True)))
-        success = naive_user_success(cfg, **kwargs)
-        points.append(CalibrationPoint(cfg, success, score(success)))
+    if workers < 1:
+        raise InvalidArgumentError(f"workers must be >= 1, got {workers}")
+    jobs = [
+        (replace(base, **dict(zip(names, values, strict=True))), dict(kwargs))
+        for values in itertools.product(*(grid[k] for k in names))
+    ]
+    if workers == 1:
+        points = [_evaluate(j) for j in jobs]
+    else:
+        import multiprocessing as mp
+
+        with mp.get_context("spawn").Pool(workers) as pool:
+            points = pool.map(_evaluate, jobs, chunksize=1)
     points.sort(key=lambda pt: pt.score)
     return points
 
 
-def main() -> None:
-    """Rerun the documented calibration and print the ranking as JSON lines."""
-    grid = {
-        "overgain_median": [0.4, 0.8, 1.2],
-        "lapse_median": [0.05, 0.15],
-        "speed_median": [3.0, 4.5],
-    }
-    for pt in calibrate(grid, n=12, seed=0):
-        knobs = {k: getattr(pt.config, k) for k in grid}
+#: The documented search (docs/operators.md): knob -> values.
+GRID = {
+    "overgain_median": [0.1, 0.2, 0.3],
+    "side_belief_median": [0.6, 0.8],
+    "lapse_median": [0.03, 0.08],
+    "noise_median": [0.05, 0.15],
+}
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Rerun the documented calibration; print the ranking as JSON lines (best first)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m sasc.operators.calibration")
+    ap.add_argument("--participants", type=int, default=10)
+    ap.add_argument("--trials", type=int, default=4, help="trials per env per participant")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--top", type=int, default=10)
+    a = ap.parse_args(argv)
+    pts = calibrate(GRID, workers=a.workers, n=a.participants, trials_per_env=a.trials, seed=a.seed)
+    for pt in pts[: a.top]:
+        knobs = {k: getattr(pt.config, k) for k in GRID}
         print(json.dumps({"knobs": knobs, "success": pt.success, "score": round(pt.score, 4)}))
 
 
@@ -151,6 +174,7 @@ if __name__ == "__main__":
 
 
 __all__ = [
+    "GRID",
     "TARGETS",
     "TARGET_NAIVE_ALL",
     "TARGET_USER_ALL",

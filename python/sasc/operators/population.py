@@ -50,15 +50,15 @@ class PopulationConfig:
         sprint_range: Extra speed at the finish line (multiple of the cruise speed).
     """
 
-    overgain_median: float = 0.6
+    overgain_median: float = 0.1
     overgain_logsd: float = 0.5
     lapse_median: float = 0.08
     lapse_logsd: float = 0.5
-    noise_median: float = 0.1
+    noise_median: float = 0.05
     noise_logsd: float = 0.4
     speed_median: float = 2.0
     speed_logsd: float = 0.3
-    side_belief_median: float = 0.7
+    side_belief_median: float = 0.8
     side_belief_logsd: float = 0.25
     main_belief_median: float = 0.85
     bang_bang_max: float = 0.4
@@ -66,7 +66,7 @@ class PopulationConfig:
     tilt_range: tuple[float, float] = (20.0, 40.0)
     height_range: tuple[float, float] = (3.0, 8.0)
     margin_range: tuple[float, float] = (0.8, 2.0)
-    aim_sd_range: tuple[float, float] = (0.1, 0.5)
+    aim_sd_range: tuple[float, float] = (0.3, 1.0)
     prior_weight_range: tuple[float, float] = (30.0, 120.0)
     practice_tau_range: tuple[float, float] = (150.0, 450.0)
     anticipation_range: tuple[float, float] = (0.0, 0.6)

@@ -191,7 +191,9 @@ class SimulatedOperator:
             p.cruise_height,
             static,
             p.margin,
-            aim_offset=self._rng.gauss(0.0, p.aim_sd),
+            # Aim through gaps sharpens with practice (to 30% of the naive error).
+            aim_offset=self._rng.gauss(0.0, p.aim_sd)
+            * (0.3 + 0.7 * practice_factor(self.skill.flight_time, p.practice_tau_s)),
         )
         self._buf = deque(maxlen=self._delay_steps + 1)
         self._step = 0

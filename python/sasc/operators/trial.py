@@ -220,7 +220,7 @@ def fly_layout(
             "bounds": np.asarray(layout["bounds"], dtype=float),
             "obstacles": obstacles,
         }
-    command, learn, step = operator.command, operator.learn_step, core.step
+    command, learn, step = operator.command, operator.skill.learn_raw, core.step
     act = np.empty(2)
     s = st.tolist()
     t = 0.0
@@ -248,7 +248,7 @@ def fly_layout(
         clear[k + 1] = c
         obs_log.append(obstacles)
         s1 = st.tolist()
-        learn(s, float(act[0]), float(act[1]), s1, not (legs[0] or legs[1]))
+        learn(s, float(act[0]), float(act[1]), s1, DT, not (legs[0] or legs[1]))
         s = s1
         n = k + 1
         if outcome is not None:
