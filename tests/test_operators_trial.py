@@ -1,104 +1,112 @@
-"""Flying trials: trajectories follow the storage contract, operators learn from flight,
-and (on the sasc envs, once present) the naive population matches the calibration."""
+"""Flying trials on the sasc envs: trajectories follow the storage contract, the fast
+core loop is the same flight as the Gymnasium env, operators learn from their own
+flight, and the calibrated naive population keeps the paper's ordering of the envs."""
 
 from __future__ import annotations
 
-import importlib.util
-
+import gymnasium as gym
 import numpy as np
 import pytest
-from sasc.operators import OperatorParams, SimulatedOperator, fly, make_participant
-from sasc.operators.reference import Box2dReference
+import sasc.envs  # noqa: F401  (registers the ids)
+from sasc.errors import InvalidArgumentError
+from sasc.operators import OperatorParams, SimulatedOperator, fly, make_participant, run_trial
+from sasc.operators.calibration import TARGETS, naive_user_success
 from sasc.operators.simulated import TRUE_A_MAIN
+from sasc.operators.trial import fly_layout, trial_core
+from sasc.study.storage import RECORD_COLUMNS, validate_trajectory
 
-pytest.importorskip("Box2D")
+SKILLED = OperatorParams(
+    overgain=1.0,
+    motor_noise=0.0,
+    bang_bang=0.0,
+    lapse_rate=0.0,
+    a_main_belief=1.0,
+    b_side_belief=1.0,
+    anticipation=1.0,
+    delay_s=0.2,
+)
 
 
-@pytest.fixture(scope="module")
-def ref_env():
-    env = Box2dReference()
-    yield env
-    env.close()
-
-
-def test_fly_records_contract_arrays(ref_env):
-    op = SimulatedOperator(make_participant(0, 0))
-    outcome, tr = fly(ref_env, op, seed=1, max_time_s=20.0)
-    T = len(tr["mode"])
-    assert T >= 1
-    assert tr["t"].shape == (T + 1,) and tr["states"].shape == (T + 1, 6)
-    assert tr["u_h"].shape == tr["u"].shape == tr["u_a"].shape == (T, 2)
-    assert tr["mode"].dtype == np.int8 and np.all(tr["mode"] == 0)  # user-only: accepted
-    assert np.all(np.isnan(tr["u_a"]))
-    assert tr["obstacles"].shape[0] == T + 1 and tr["obstacles"].shape[2] == 5
-    assert np.all(np.isfinite(tr["states"])) and np.all(np.abs(tr["u_h"]) <= 1.0)
+def test_run_trial_user_only_records_the_contract():
+    spec = {"participant": 0, "env": "moving", "paradigm": "user", "trial": 0, "seed": 3}
+    rec, tr, st = run_trial(spec, None, {"max_time_s": 30.0})
+    assert list(rec) == list(RECORD_COLUMNS)
+    validate_trajectory(tr)
+    T = rec["n_steps"]
+    assert tr["states"].shape == (T + 1, 6) and tr["obstacles"].shape[0] == T + 1
+    assert np.all(np.isnan(tr["u_a"])) and np.all(tr["mode"] == 0)
+    np.testing.assert_array_equal(tr["u"], tr["u_h"])
     assert np.allclose(np.diff(tr["t"]), 0.02)
-    assert outcome in (None, "success", "crash_ground", "out_of_bounds")
+    assert rec["outcome"] in ("success", "crash_ground", "crash_obstacle", "out_of_bounds")
+    assert st["skill"]["trials"] == 1
+    _, _, st2 = run_trial({**spec, "trial": 1}, st, {"max_time_s": 30.0})
+    assert st2["skill"]["trials"] == 2 and st2["skill"]["flight_time"] > st["skill"]["flight_time"]
 
 
-def test_skilled_operator_reaches_the_finish_line(ref_env):
-    skilled = OperatorParams(
-        overgain=1.0,
-        motor_noise=0.0,
-        bang_bang=0.0,
-        lapse_rate=0.0,
-        a_main_belief=1.0,
-        b_side_belief=1.0,
-        delay_s=0.15,
+def test_run_trial_times_out_and_rejects_bad_specs():
+    spec = {"participant": 0, "env": "open", "paradigm": "user", "trial": 0, "seed": 1}
+    rec, tr, _ = run_trial(spec, None, {"participants": [SKILLED.to_dict()], "max_time_s": 1.0})
+    assert rec["outcome"] == "timeout" and rec["n_steps"] == 50
+    with pytest.raises(InvalidArgumentError, match="env must be"):
+        run_trial({**spec, "env": "moon"}, None, {})
+    with pytest.raises(InvalidArgumentError, match="paradigm"):
+        run_trial({**spec, "paradigm": "auto"}, None, {})
+    with pytest.raises(InvalidArgumentError, match="max_time_s"):
+        run_trial(spec, None, {"max_time_s": -1.0})
+
+
+def test_core_loop_is_the_same_flight_as_the_gym_env():
+    p = make_participant(4, 0)
+    env = gym.make("sasc/LanderPassage-v0")
+    try:
+        o1, a = fly(env, SimulatedOperator(p), 11, 20.0)
+    finally:
+        env.close()
+    o2, b = fly_layout(trial_core("passage"), SimulatedOperator(p), 11, 20.0)
+    assert o1 == o2
+    # The env's observation is float32; the core loop sees float64: same flight.
+    np.testing.assert_allclose(a["states"], b["states"], atol=1e-3)
+    np.testing.assert_array_equal(a["clearance"], b["clearance"])
+
+
+def test_min_clearance_is_the_envs_clearance():
+    rec, tr, _ = run_trial(
+        {"participant": 1, "env": "passage", "paradigm": "user", "trial": 0, "seed": 2}, None, {}
     )
-    wins = sum(fly(ref_env, SimulatedOperator(skilled), s, 20.0)[0] == "success" for s in range(5))
-    assert wins == 5
+    assert 0.0 <= rec["min_clearance"] < 20.0
+    if rec["outcome"] == "crash_obstacle":
+        assert rec["min_clearance"] < 0.05
 
 
-def test_flying_teaches_the_operator(ref_env):
-    p = make_participant(1, 0)
-    op = SimulatedOperator(p)
+def test_skilled_operator_crosses_every_layout():
+    for env in ("open", "passage"):
+        wins = sum(
+            fly_layout(trial_core(env), SimulatedOperator(SKILLED), s, 40.0)[0] == "success"
+            for s in range(4)
+        )
+        assert wins >= 3, env
+
+
+def test_flying_teaches_the_operator():
+    op = SimulatedOperator(make_participant(1, 0))
     before = abs(op.skill.a_main.value - TRUE_A_MAIN)
     for s in range(6):
-        fly(ref_env, op, seed=10 + s, max_time_s=20.0)
+        fly_layout(trial_core("open"), op, 10 + s, 30.0)
     assert op.skill.trials == 6 and op.skill.flight_time > 5.0
     assert abs(op.skill.a_main.value - TRUE_A_MAIN) < before
 
 
-def test_fly_is_deterministic(ref_env):
+def test_fly_is_deterministic():
     p = make_participant(3, 0)
-    a = fly(ref_env, SimulatedOperator(p), 7, 10.0)
-    b = fly(ref_env, SimulatedOperator(p), 7, 10.0)
+    a = fly_layout(trial_core("moving"), SimulatedOperator(p), 7, 20.0)
+    b = fly_layout(trial_core("moving"), SimulatedOperator(p), 7, 20.0)
     assert a[0] == b[0]
     np.testing.assert_array_equal(a[1]["states"], b[1]["states"])
 
 
-_HAVE_ENVS = importlib.util.find_spec("sasc.envs") is not None
-
-
-@pytest.mark.skipif(not _HAVE_ENVS, reason="sasc.envs (env room) not merged yet")
-def test_run_trial_on_sasc_env_user_and_shared():
-    from sasc.operators import run_trial
-
-    spec = {"participant": 0, "env": "open", "paradigm": "user", "trial": 0, "seed": 3}
-    rec, tr, st = run_trial(spec, None, {"max_time_s": 30.0})
-    assert rec["outcome"] in (
-        "success",
-        "crash_ground",
-        "crash_obstacle",
-        "out_of_bounds",
-        "timeout",
-    )
-    assert np.all(np.isnan(tr["u_a"])) and np.all(tr["mode"] == 0)
-    assert st["skill"]["trials"] == 1
-    rec2, _, st2 = run_trial({**spec, "trial": 1}, st, {"max_time_s": 30.0})
-    assert st2["skill"]["trials"] == 2
-
-
-def test_trial_record_has_the_study_record_columns(ref_env):
-    from sasc.operators.trial import trial_record
-
-    outcome, tr = fly(ref_env, SimulatedOperator(make_participant(0, 0)), 2, 20.0)
-    rec = trial_record(outcome, tr, tr.pop("clearance"))
-    assert set(rec) == {
-        "outcome", "success", "path_length", "trial_time", "final_speed",
-        "final_heading_deg", "min_clearance", "frac_accepted", "frac_blocked",
-        "frac_replaced", "n_steps",
-    }  # fmt: skip
-    assert rec["n_steps"] == len(tr["mode"]) and rec["frac_accepted"] == 1.0
-    assert rec["success"] == int(outcome == "success")
+def test_calibrated_naive_population_matches_the_paper_ordering():
+    # Loose but falsifiable: a small seeded naive population (12 x 3 trials per env).
+    s = naive_user_success(n=12, seed=3, trials_per_env=3, max_time_s=60.0)
+    assert s["open"] > s["moving"] > s["passage"]
+    for env, tol in (("open", 0.2), ("moving", 0.2), ("passage", 0.12)):
+        assert abs(s[env] - TARGETS[env]) <= tol, (env, s)

@@ -52,7 +52,7 @@ class CalibrationPoint:
 
 
 def naive_user_success(
-    config: PopulationConfig,
+    config: PopulationConfig | None = None,
     n: int = 10,
     seed: int = 0,
     trials_per_env: int = 10,
@@ -65,7 +65,7 @@ def naive_user_success(
     orders (cycled over participants), its skill carried across all its trials.
 
     Args:
-        config: Trait distributions.
+        config: Trait distributions (default: the calibrated defaults).
         n: Participants.
         seed: Population seed (also seeds the episodes).
         trials_per_env: Trials per env per participant (paper: 10).
@@ -145,9 +145,9 @@ def calibrate(
 
 #: The documented search (docs/operators.md): knob -> values.
 GRID = {
-    "overgain_median": [0.1, 0.2, 0.3],
+    "overgain_median": [0.1, 0.4],
     "side_belief_median": [0.6, 0.8],
-    "lapse_median": [0.03, 0.08],
+    "lapse_median": [0.08, 0.16],
     "noise_median": [0.05, 0.15],
 }
 
@@ -157,8 +157,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     import argparse
 
     ap = argparse.ArgumentParser(prog="python -m sasc.operators.calibration")
-    ap.add_argument("--participants", type=int, default=10)
-    ap.add_argument("--trials", type=int, default=4, help="trials per env per participant")
+    ap.add_argument("--participants", type=int, default=8)
+    ap.add_argument("--trials", type=int, default=10, help="trials per env per participant")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--top", type=int, default=10)
