@@ -52,9 +52,9 @@ class PopulationConfig:
 
     overgain_median: float = 0.1
     overgain_logsd: float = 0.5
-    lapse_median: float = 0.08
+    lapse_median: float = 0.16
     lapse_logsd: float = 0.5
-    noise_median: float = 0.05
+    noise_median: float = 0.15
     noise_logsd: float = 0.4
     speed_median: float = 2.0
     speed_logsd: float = 0.3
