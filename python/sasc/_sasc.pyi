@@ -1,0 +1,176 @@
+"""Type stubs of the compiled extension `sasc._sasc` (checked by mypy.stubtest)."""
+
+from collections.abc import Sequence
+from os import PathLike
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import ArrayLike, NDArray
+
+F64 = npt.NDArray[np.float64]
+
+# --- env room ---
+# Fragment of sasc/_sasc.pyi: the physics rooms (env helper).
+
+def preset_layout(name: str) -> str:
+    """JSON of a preset layout: "open", "moving" or "passage"."""
+
+def validate_layout(json: str) -> None:
+    """Raises sasc.errors.LayoutError (ValueError) saying what is wrong."""
+
+class LanderCore:
+    """One lander episode; states are [x, y, theta, vx, vy, omega] of the hull COM."""
+
+    def __init__(self, layout_json: str, config_json: str | None = None) -> None: ...
+    def reset(self, seed: int) -> NDArray[np.float64]: ...  # (6,)
+    def reset_to(self, seed: int, state: ArrayLike) -> NDArray[np.float64]: ...  # (6,)
+    def step(
+        self, action: ArrayLike
+    ) -> tuple[
+        NDArray[np.float64],  # state (6,)
+        float,  # reward
+        str | None,  # outcome
+        NDArray[np.float64],  # engine (2,) applied command
+        float,  # time (s)
+        tuple[bool, bool],  # leg contacts (left, right)
+        float,  # clearance (inf without obstacles)
+        NDArray[np.float64],  # obstacles (k, 5): cx, cy, r, vx, vy
+        NDArray[np.float64] | None,  # nearest obstacle (5,)
+    ]: ...
+    @property
+    def state(self) -> NDArray[np.float64]: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def outcome(self) -> str | None: ...
+    @property
+    def engine(self) -> NDArray[np.float64]: ...
+    @property
+    def leg_contacts(self) -> tuple[bool, bool]: ...
+    @property
+    def clearance(self) -> float: ...
+    @property
+    def layout_json(self) -> str: ...
+    @property
+    def total_mass(self) -> float: ...
+    def obstacles(self) -> NDArray[np.float64]: ...  # (k, 5)
+    def safety_context(self) -> dict[str, object]: ...  # ground_y, bounds (4,), obstacles (k, 5)
+    def hull_polygon(self) -> NDArray[np.float64]: ...  # (6, 2) world coordinates
+    def leg_polygons(self) -> NDArray[np.float64]: ...  # (2, 4, 2) [left, right]
+    def hull_pose(self) -> tuple[float, float, float]: ...  # Box2D body origin x, y, angle
+    def leg_poses(self) -> NDArray[np.float64]: ...  # (2, 3) x, y, angle
+
+class BatchLander:
+    """n episodes stepped together (GIL released), auto-reset, optional time limit."""
+
+    def __init__(
+        self,
+        layout_json: str,
+        n: int,
+        seed: int,
+        config_json: str | None = None,
+        max_steps: int = 0,
+    ) -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    def set_threads(self, threads: int) -> None: ...
+    def reset(self, seed: int) -> NDArray[np.float64]: ...  # (n, 6)
+    def states(self) -> NDArray[np.float64]: ...  # (n, 6)
+    def episode_seeds(self) -> NDArray[np.uint64]: ...  # (n,)
+    def step(
+        self, actions: ArrayLike
+    ) -> tuple[
+        NDArray[np.float64],  # states (n, 6) after auto-reset
+        NDArray[np.float64],  # rewards (n,)
+        NDArray[
+            np.uint8
+        ],  # outcome codes: 0 flying, 1 success, 2 crash_ground, 3 crash_obstacle, 4 out_of_bounds
+        NDArray[np.bool_],  # truncated (n,)
+        NDArray[np.float64],  # terminal states (n, 6) before auto-reset
+    ]: ...
+
+# --- control room ---
+# Fragment of sasc/_sasc.pyi: the control room (Edmd, KoopmanModel, SafetyController).
+
+class Edmd:
+    def __init__(
+        self,
+        dt: float,
+        basis: Literal["paper"] = "paper",
+        input: Literal["action", "engine"] = "action",
+    ) -> None: ...
+    def add_trajectory(self, states: ArrayLike, actions: ArrayLike) -> None: ...
+    @property
+    def n_samples(self) -> int: ...
+    @property
+    def n_trajectories(self) -> int: ...
+    def fit(self, ridge: float = 0.0) -> KoopmanModel: ...
+    def fit_sparse(
+        self, threshold: float, ridge: float = 0.0, iterations: int = 10
+    ) -> tuple[KoopmanModel, dict[str, Any]]: ...
+
+class KoopmanModel:
+    @property
+    def dt(self) -> float: ...
+    @property
+    def input(self) -> Literal["action", "engine"]: ...
+    @property
+    def basis(self) -> str: ...
+    @property
+    def term_names(self) -> list[str]: ...
+    @property
+    def n_samples(self) -> int: ...
+    @property
+    def coefficients(self) -> F64: ...
+    def predict(self, state: ArrayLike, u: ArrayLike) -> F64: ...
+    def rollout(self, state: ArrayLike, actions: ArrayLike) -> F64: ...
+    def jacobians(self, state: ArrayLike, u: ArrayLike) -> tuple[F64, F64]: ...
+    def prediction_error(
+        self, trajectories: Sequence[tuple[ArrayLike, ArrayLike]], steps: int
+    ) -> F64: ...
+    def to_json(self) -> str: ...
+    @staticmethod
+    def from_json(text: str) -> KoopmanModel: ...
+    def save(self, path: str | PathLike[str]) -> None: ...
+    @staticmethod
+    def load(path: str | PathLike[str]) -> KoopmanModel: ...
+
+class SafetyController:
+    def __init__(self, model: KoopmanModel, **config: Any) -> None: ...
+    @property
+    def model(self) -> KoopmanModel: ...
+    @property
+    def config(self) -> dict[str, Any]: ...
+    def decide(
+        self, state: ArrayLike, context: dict[str, Any], u_h: ArrayLike
+    ) -> dict[str, Any]: ...
+    def autonomy(self, state: ArrayLike, context: dict[str, Any]) -> F64: ...
+    def decide_batch(
+        self, states: ArrayLike, contexts: dict[str, Any] | list[dict[str, Any]], u_h: ArrayLike
+    ) -> dict[str, Any]: ...
+
+# --- il room ---
+# Fragment of sasc/_sasc.pyi: the imitation room (crates/sasc-py/src/mlp.rs).
+
+class MlpPolicy:
+    """A learnt policy pi_il evaluated in Rust (dense layers + ReLU + argmax per head)."""
+
+    @staticmethod
+    def from_json(text: str) -> MlpPolicy: ...
+    @staticmethod
+    def load(path: str | PathLike[str]) -> MlpPolicy: ...
+    def act(self, state: ArrayLike) -> NDArray[np.float64]:
+        """(6,) state -> (2,) discretised action [main, side]."""
+    def act_batch(self, states: ArrayLike) -> NDArray[np.float64]:
+        """(n, 6) states -> (n, 2) actions; releases the GIL."""
+    def logits(self, states: ArrayLike) -> NDArray[np.float64]:
+        """(6,) -> (n_outputs,) or (n, 6) -> (n, n_outputs) pre-softmax logits."""
+    @property
+    def n_outputs(self) -> int: ...
+    @property
+    def values(self) -> list[float]: ...
+    @property
+    def head(self) -> str: ...
+    @property
+    def widths(self) -> list[int]: ...
