@@ -170,3 +170,13 @@ def test_trajectories_are_complete(reference):
     for row, tr in st.iter_trajectories(reference, paradigm="shared"):
         assert tr["states"].shape == (row["n_steps"] + 1, 6)
         assert np.isfinite(tr["states"]).all()
+
+
+def test_ray_executor_on_a_local_cluster_gives_identical_results(reference, tmp_path):
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        run_study(tmp_path, _config(), executor="ray", progress=False)
+    finally:
+        ray.shutdown()
+    assert _snapshot(tmp_path) == _snapshot(reference)
