@@ -1,0 +1,75 @@
+//! Times env steps and resets in pure Rust (no Python), for profiling:
+//! `cargo run --release -p sasc-core --example profile_step [steps]`, or
+//! under `valgrind --tool=callgrind` for a load-independent instruction count.
+
+use std::time::Instant;
+
+use sasc_core::batch::{BatchEnv, BatchStep};
+use sasc_core::env::{EnvConfig, LanderEnv};
+use sasc_core::layout::Layout;
+use sasc_core::rng::Rng;
+
+fn main() {
+    let steps: usize = std::env::args()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200_000);
+    let mode = std::env::args().nth(2).unwrap_or_else(|| "all".into());
+    let mut acts = Rng::new(0);
+    if mode == "all" || mode == "step" {
+        let mut env = LanderEnv::new(Layout::moving_obstacles(), EnvConfig::default()).unwrap();
+        let (mut resets, mut seed) = (0u64, 0u64);
+        env.reset(seed);
+        let t0 = Instant::now();
+        for _ in 0..steps {
+            let a = [acts.uniform(-1.0, 1.0), acts.uniform(-1.0, 1.0)];
+            if env.step(a).unwrap().outcome.is_some() {
+                seed += 1;
+                resets += 1;
+                env.reset(seed);
+            }
+        }
+        let dt = t0.elapsed().as_secs_f64();
+        println!(
+            "LanderEnv: {steps} steps + {resets} resets in {dt:.3} s: {:.2} us/step (incl. resets)",
+            1e6 * dt / steps as f64
+        );
+    }
+    if mode == "all" || mode == "reset" {
+        let mut env = LanderEnv::new(Layout::moving_obstacles(), EnvConfig::default()).unwrap();
+        let n = steps / 10;
+        let t0 = Instant::now();
+        for s in 0..n {
+            env.reset(s as u64);
+        }
+        let dt = t0.elapsed().as_secs_f64();
+        println!("reset: {:.2} us", 1e6 * dt / n as f64);
+    }
+    if mode == "all" || mode.starts_with("batch") {
+        let n: usize = std::env::var("N").ok().and_then(|s| s.parse().ok()).unwrap_or(256);
+        let threads_list: Vec<usize> = if mode == "batch1" { vec![1] } else { vec![1, 2] };
+        for threads in threads_list {
+            let mut b =
+                BatchEnv::new(Layout::moving_obstacles(), EnvConfig::default(), n, 0, 3000)
+                    .unwrap();
+            b.set_threads(threads);
+            let mut out = BatchStep::new(n);
+            let a: Vec<f64> = (0..2 * n).map(|_| acts.uniform(-1.0, 1.0)).collect();
+            let calls = (steps / n).max(1);
+            let mut ends = 0;
+            let t0 = Instant::now();
+            for c in 0..calls {
+                // Fresh random actions every call (as a policy would give).
+                let a: Vec<f64> = a.iter().map(|x| x * if c % 2 == 0 { 1.0 } else { -0.5 }).collect();
+                b.step(&a, &mut out).unwrap();
+                ends += out.outcomes.iter().filter(|o| **o != 0).count();
+                ends += out.truncated.iter().filter(|t| **t).count();
+            }
+            let dt = t0.elapsed().as_secs_f64();
+            println!(
+                "batch N={n} threads={threads}: {:.0} env-steps/s ({ends} resets)",
+                (calls * n) as f64 / dt
+            );
+        }
+    }
+}
