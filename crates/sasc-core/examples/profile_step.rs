@@ -46,12 +46,18 @@ fn main() {
         println!("reset: {:.2} us", 1e6 * dt / n as f64);
     }
     if mode == "all" || mode.starts_with("batch") {
-        let n: usize = std::env::var("N").ok().and_then(|s| s.parse().ok()).unwrap_or(256);
-        let threads_list: Vec<usize> = if mode == "batch1" { vec![1] } else { vec![1, 2] };
+        let n: usize = std::env::var("N")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(256);
+        let threads_list: Vec<usize> = if mode == "batch1" {
+            vec![1]
+        } else {
+            vec![1, 2]
+        };
         for threads in threads_list {
-            let mut b =
-                BatchEnv::new(Layout::moving_obstacles(), EnvConfig::default(), n, 0, 3000)
-                    .unwrap();
+            let mut b = BatchEnv::new(Layout::moving_obstacles(), EnvConfig::default(), n, 0, 3000)
+                .unwrap();
             b.set_threads(threads);
             let mut out = BatchStep::new(n);
             let a: Vec<f64> = (0..2 * n).map(|_| acts.uniform(-1.0, 1.0)).collect();
@@ -60,7 +66,10 @@ fn main() {
             let t0 = Instant::now();
             for c in 0..calls {
                 // Fresh random actions every call (as a policy would give).
-                let a: Vec<f64> = a.iter().map(|x| x * if c % 2 == 0 { 1.0 } else { -0.5 }).collect();
+                let a: Vec<f64> = a
+                    .iter()
+                    .map(|x| x * if c % 2 == 0 { 1.0 } else { -0.5 })
+                    .collect();
                 b.step(&a, &mut out).unwrap();
                 ends += out.outcomes.iter().filter(|o| **o != 0).count();
                 ends += out.truncated.iter().filter(|t| **t).count();

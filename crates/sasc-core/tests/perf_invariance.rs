@@ -36,7 +36,8 @@ fn single(layout: Layout, config: &str, seed: u64, reset_to: bool) -> Value {
     let mut env = LanderEnv::new(layout, cfg).unwrap();
     let mut seed = seed;
     let first = if reset_to {
-        env.reset_to(seed, &[8.0, 9.0, 0.1, 1.0, -0.5, 0.2]).unwrap()
+        env.reset_to(seed, &[8.0, 9.0, 0.1, 1.0, -0.5, 0.2])
+            .unwrap()
     } else {
         env.reset(seed)
     };
@@ -50,19 +51,27 @@ fn single(layout: Layout, config: &str, seed: u64, reset_to: bool) -> Value {
         r.state.iter().for_each(|x| h.add(*x));
         h.add(r.reward);
         // Every 10th state and reward in full, to show how far a change drifts.
-        if env.steps() % 10 == 0 {
+        if env.steps().rem_euclid(10) == 0 {
             states.push(r.state.to_vec());
             rewards.push(r.reward);
         }
         h.add(r.outcome.map_or(0.0, |o| o.code() as f64));
         r.engine.iter().for_each(|x| h.add(*x));
-        env.leg_contacts().iter().for_each(|c| h.add(*c as u8 as f64));
+        env.leg_contacts()
+            .iter()
+            .for_each(|c| h.add(*c as u8 as f64));
         h.add(env.clearance());
         h.add(env.time());
         for c in env.obstacles() {
-            [c.center[0], c.center[1], c.radius, c.velocity[0], c.velocity[1]]
-                .iter()
-                .for_each(|x| h.add(*x));
+            [
+                c.center[0],
+                c.center[1],
+                c.radius,
+                c.velocity[0],
+                c.velocity[1],
+            ]
+            .iter()
+            .for_each(|x| h.add(*x));
         }
         if r.outcome.is_some() {
             seed += 1;
@@ -120,9 +129,7 @@ fn max_diff(a: &Value, b: &Value) -> f64 {
             .zip(y)
             .map(|(p, q)| max_diff(p, q))
             .fold(0.0, f64::max),
-        (Value::Number(x), Value::Number(y)) => {
-            (x.as_f64().unwrap() - y.as_f64().unwrap()).abs()
-        }
+        (Value::Number(x), Value::Number(y)) => (x.as_f64().unwrap() - y.as_f64().unwrap()).abs(),
         _ if a == b => 0.0,
         _ => f64::INFINITY,
     }

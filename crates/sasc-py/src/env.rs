@@ -3,8 +3,9 @@
 use numpy::ndarray::Array2;
 use numpy::prelude::*;
 use numpy::{PyArray1, PyArray2, PyReadonlyArrayDyn};
+use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyDict, PyString, PyTuple};
 use sasc_core::batch::{BatchEnv, BatchStep};
 use sasc_core::env::{EnvConfig, LanderEnv};
 use sasc_core::layout::Layout;
@@ -54,21 +55,58 @@ fn read_f64(obj: &Bound<'_, PyAny>, name: &str, shape: &[usize]) -> PyResult<Vec
     Ok(arr.as_array().iter().copied().collect())
 }
 
-fn circles_array<'py>(py: Python<'py>, cs: &[Circle]) -> Bound<'py, PyArray2<f64>> {
-    let mut a = Array2::<f64>::zeros((cs.len(), 5));
-    for (i, c) in cs.iter().enumerate() {
-        let row = [
-            c.center[0],
-            c.center[1],
-            c.radius,
-            c.velocity[0],
-            c.velocity[1],
-        ];
-        for (j, v) in row.iter().enumerate() {
-            a[[i, j]] = *v;
+/// Reads a 2-element action. Fast path (no conversion, no copy of the array
+/// object): a 1-D float32/float64 numpy array of length 2; everything else
+/// goes through [`read_f64`] (same conversions and error messages).
+fn read_action(obj: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
+    if let Ok(a) = obj.cast::<PyArray1<f32>>() {
+        if a.len() == 2 {
+            if let (Some(x), Some(y)) = (a.get_owned([0]), a.get_owned([1])) {
+                // float32 -> float64 widening is exact (as numpy's astype).
+                return Ok([x as f64, y as f64]);
+            }
+        }
+    } else if let Ok(a) = obj.cast::<PyArray1<f64>>() {
+        if a.len() == 2 {
+            if let (Some(x), Some(y)) = (a.get_owned([0]), a.get_owned([1])) {
+                return Ok([x, y]);
+            }
         }
     }
-    a.into_pyarray(py)
+    let a = read_f64(obj, "action", &[2])?;
+    Ok([a[0], a[1]])
+}
+
+/// A fresh C-contiguous float64 array of shape (rows, cols) holding `data`.
+fn array2<'py>(
+    py: Python<'py>,
+    rows: usize,
+    cols: usize,
+    data: &[f64],
+) -> Bound<'py, PyArray2<f64>> {
+    debug_assert_eq!(data.len(), rows * cols);
+    // SAFETY: the array was just created (nobody else sees it), is
+    // C-contiguous and has exactly rows * cols elements, all written here.
+    unsafe {
+        let a = PyArray2::<f64>::new(py, [rows, cols], false);
+        std::ptr::copy_nonoverlapping(data.as_ptr(), a.data(), data.len());
+        a
+    }
+}
+
+fn circle_row(c: &Circle) -> [f64; 5] {
+    [
+        c.center[0],
+        c.center[1],
+        c.radius,
+        c.velocity[0],
+        c.velocity[1],
+    ]
+}
+
+fn circles_array<'py>(py: Python<'py>, cs: &[Circle]) -> Bound<'py, PyArray2<f64>> {
+    let flat: Vec<f64> = cs.iter().flat_map(circle_row).collect();
+    array2(py, cs.len(), 5, &flat)
 }
 
 /// LanderCore(layout_json: str, config_json: str | None = None)
@@ -78,18 +116,118 @@ fn circles_array<'py>(py: Python<'py>, cs: &[Circle]) -> Bound<'py, PyArray2<f64
 #[pyclass(module = "sasc._sasc")]
 pub struct LanderCore {
     env: LanderEnv,
+    /// The layout name as a Python string (shared by every info dict).
+    name: Py<PyString>,
+}
+
+impl LanderCore {
+    /// Gymnasium's info dict (docs/CONTRACTS.md keys), every array fresh so
+    /// that callers may keep infos. `nearest` is the nearest obstacle's row.
+    fn info<'py>(
+        &self,
+        py: Python<'py>,
+        outcome: Option<&'static str>,
+        nearest: Option<[f64; 5]>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let env = &self.env;
+        let lay = env.layout();
+        let obs = env.obstacles();
+        let flat: Vec<f64> = obs.iter().flat_map(circle_row).collect();
+        let lc = env.leg_contacts();
+        let ctx = PyDict::new(py);
+        ctx.set_item(intern!(py, "ground_y"), lay.ground_y)?;
+        ctx.set_item(intern!(py, "bounds"), PyArray1::from_slice(py, &lay.bounds))?;
+        ctx.set_item(intern!(py, "obstacles"), array2(py, obs.len(), 5, &flat))?;
+        let d = PyDict::new(py);
+        d.set_item(intern!(py, "outcome"), outcome)?;
+        d.set_item(intern!(py, "time"), env.time())?;
+        d.set_item(intern!(py, "obstacles"), array2(py, obs.len(), 5, &flat))?;
+        d.set_item(
+            intern!(py, "nearest_obstacle"),
+            nearest.map(|r| PyArray1::from_slice(py, &r)),
+        )?;
+        d.set_item(intern!(py, "clearance"), env.clearance())?;
+        d.set_item(intern!(py, "leg_contacts"), (lc[0], lc[1]))?;
+        d.set_item(
+            intern!(py, "engine"),
+            PyArray1::from_slice(py, &env.engine()),
+        )?;
+        d.set_item(intern!(py, "safety_context"), ctx)?;
+        d.set_item(intern!(py, "finish_x"), lay.finish_x)?;
+        d.set_item(intern!(py, "layout"), self.name.bind(py))?;
+        Ok(d)
+    }
+
+    fn obs<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        // f64 -> f32 rounds to nearest, as numpy's astype(float32).
+        PyArray1::from_slice(py, &self.env.state().map(|x| x as f32))
+    }
 }
 
 #[pymethods]
 impl LanderCore {
     #[new]
     #[pyo3(signature = (layout_json, config_json = None))]
-    fn new(layout_json: &str, config_json: Option<&str>) -> PyResult<Self> {
+    fn new(py: Python<'_>, layout_json: &str, config_json: Option<&str>) -> PyResult<Self> {
         let layout = Layout::from_json(layout_json).py()?;
         let cfg = EnvConfig::from_json(config_json).py()?;
-        Ok(LanderCore {
-            env: LanderEnv::new(layout, cfg).py()?,
-        })
+        let env = LanderEnv::new(layout, cfg).py()?;
+        let name = PyString::new(py, &env.layout().name).unbind();
+        Ok(LanderCore { env, name })
+    }
+
+    /// gym_reset(seed: int, initial_state: ndarray (6,) | None = None)
+    /// -> (obs float32 (6,), info: dict)
+    ///
+    /// `reset(seed)` (or `reset_to(seed, initial_state)`) with the
+    /// observation and info of `sasc.envs.LanderEnv.reset`.
+    #[pyo3(signature = (seed, initial_state = None))]
+    fn gym_reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: u64,
+        initial_state: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let state = match initial_state {
+            Some(st) => {
+                let s = read_f64(st, "initial_state", &[6])?;
+                let s: [f64; 6] = s.try_into().expect("length checked");
+                self.env.reset_to(seed, &s).py()?
+            }
+            None => self.env.reset(seed),
+        };
+        // Nearest by hypot, as the Python env computed it (first of equals).
+        let mut nearest: Option<([f64; 5], f64)> = None;
+        for c in self.env.obstacles() {
+            let d = (c.center[0] - state[0]).hypot(c.center[1] - state[1]) - c.radius;
+            if nearest.is_none_or(|(_, b)| d < b) {
+                nearest = Some((circle_row(&c), d));
+            }
+        }
+        let info = self.info(py, None, nearest.map(|n| n.0))?;
+        (self.obs(py), info).into_pyobject(py)
+    }
+
+    /// gym_step(action: ndarray (2,)) -> (obs float32 (6,), reward: float,
+    /// terminated: bool, info: dict)
+    ///
+    /// One step with the return values of `sasc.envs.LanderEnv.step` (less
+    /// `truncated`), built in one call: fresh arrays every call, so callers
+    /// may keep observations and infos. Errors as `step`.
+    fn gym_step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyTuple>> {
+        let a = read_action(action)?;
+        let r = self.env.step(a).py()?;
+        let nearest = self
+            .env
+            .safety_context()
+            .nearest_obstacle([r.state[0], r.state[1]], 0.0)
+            .map(|(c, _)| circle_row(c));
+        let info = self.info(py, r.outcome.map(|o| o.as_str()), nearest)?;
+        (self.obs(py), r.reward, r.outcome.is_some(), info).into_pyobject(py)
     }
 
     /// reset(seed: int) -> ndarray (6,): start an episode drawn from `seed`.
@@ -123,26 +261,15 @@ impl LanderCore {
         py: Python<'py>,
         action: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let a = read_f64(action, "action", &[2])?;
-        let r = self.env.step([a[0], a[1]]).py()?;
+        let a = read_action(action)?;
+        let r = self.env.step(a).py()?;
         let lc = self.env.leg_contacts();
         let obstacles = self.env.obstacles();
         let nearest = self
             .env
             .safety_context()
             .nearest_obstacle([r.state[0], r.state[1]], 0.0)
-            .map(|(c, _)| {
-                PyArray1::from_slice(
-                    py,
-                    &[
-                        c.center[0],
-                        c.center[1],
-                        c.radius,
-                        c.velocity[0],
-                        c.velocity[1],
-                    ],
-                )
-            });
+            .map(|(c, _)| PyArray1::from_slice(py, &circle_row(c)));
         (
             PyArray1::from_slice(py, &r.state),
             r.reward,

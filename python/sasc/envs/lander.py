@@ -128,35 +128,6 @@ class LanderEnv(gym.Env):
         """The Rust core (for renderers, tests and the safety autonomy)."""
         return self._core
 
-    def _info(
-        self,
-        outcome: str | None,
-        time: float,
-        engine: np.ndarray,
-        leg_contacts: tuple[bool, bool],
-        clearance: float,
-        obstacles: np.ndarray,
-        nearest: np.ndarray | None,
-    ) -> dict[str, Any]:
-        # Fresh arrays every call: users keep infos (Gymnasium's checker
-        # rejects infos sharing data).
-        return {
-            "outcome": outcome,
-            "time": time,
-            "obstacles": obstacles,
-            "nearest_obstacle": nearest,
-            "clearance": clearance,
-            "leg_contacts": leg_contacts,
-            "engine": engine,
-            "safety_context": {
-                "ground_y": self._ground_y,
-                "bounds": self._bounds.copy(),
-                "obstacles": obstacles.copy(),
-            },
-            "finish_x": self.finish_x,
-            "layout": self.layout.name,
-        }
-
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -171,29 +142,13 @@ class LanderEnv(gym.Env):
         """
         super().reset(seed=seed)
         rust_seed = int(self.np_random.integers(0, 2**63 - 1))
-        if options and options.get("initial_state") is not None:
-            state = self._core.reset_to(
-                rust_seed, np.asarray(options["initial_state"], dtype=np.float64)
-            )
-        else:
-            state = self._core.reset(rust_seed)
-        obstacles = self._core.obstacles()
-        nearest = None
-        if len(obstacles):
-            d = np.hypot(obstacles[:, 0] - state[0], obstacles[:, 1] - state[1]) - obstacles[:, 2]
-            nearest = obstacles[int(np.argmin(d))].copy()
-        info = self._info(
-            None,
-            0.0,
-            np.zeros(2),
-            self._core.leg_contacts,
-            self._core.clearance,
-            obstacles,
-            nearest,
-        )
+        initial = options.get("initial_state") if options else None
+        # Observation and info are built in Rust, every array fresh (users
+        # keep infos; Gymnasium's checker rejects infos sharing data).
+        obs, info = self._core.gym_reset(rust_seed, initial)
         if self.render_mode == "human":
             self.render()
-        return state.astype(np.float32), info
+        return obs, info
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Advances 1/50 s.
@@ -208,19 +163,12 @@ class LanderEnv(gym.Env):
             ValueError: `action` has the wrong shape or non-finite values.
             sasc.errors.StateError: the episode already ended.
         """
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError) as e:
-            raise ValueError(f"action: expected a float array of shape (2,), got {action!r}") from e
-        if a.shape != (2,):
-            raise ValueError(f"action: expected shape (2,), got {a.shape}")
-        state, reward, outcome, engine, time, legs, clearance, obstacles, nearest = self._core.step(
-            a
-        )
-        info = self._info(outcome, time, engine, legs, clearance, obstacles, nearest)
+        # One Rust call validates the action (ValueError naming `action`),
+        # steps, and builds a fresh observation and info.
+        obs, reward, terminated, info = self._core.gym_step(action)
         if self.render_mode == "human":
             self.render()
-        return state.astype(np.float32), reward, outcome is not None, False, info
+        return obs, reward, terminated, False, info
 
     def _scene(self) -> dict[str, Any]:
         return {
