@@ -3,6 +3,15 @@
 //! Each env draws its next episode seed from its own stream (derived from
 //! the batch seed and its index), and envs never share state, so results are
 //! bit-identical whatever the thread count.
+//!
+//! Threads: a persistent pool (no thread spawn per call) and dynamic load
+//! balancing: the envs are cut into small chunks that the calling thread and
+//! the workers claim from an atomic counter, so a worker the OS delays (a
+//! shared machine) does not hold the call up: the others take its chunks.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
+use std::thread::JoinHandle;
 
 use crate::env::{EnvConfig, LanderEnv};
 use crate::error::{Result, SascError};
@@ -10,8 +19,170 @@ use crate::layout::Layout;
 use crate::rng::{derive_seed, Rng};
 use crate::scene::STATE_DIM;
 
-/// Minimum envs per thread worth a thread spawn (spawning costs ~10 us).
-const MIN_PER_THREAD: usize = 32;
+/// Minimum envs per thread worth waking a worker (a wake-up costs ~10 us,
+/// an env step ~9 us).
+const MIN_PER_THREAD: usize = 16;
+/// Envs per claimed chunk: small enough to balance load, large enough that
+/// neighbouring chunks' outputs rarely share a cache line.
+const CHUNK: usize = 8;
+
+/// A lifetime-erased pointer to the job of one [`Pool::run`] call.
+#[derive(Clone, Copy)]
+struct JobPtr(*const (dyn Fn() + Sync + 'static));
+// SAFETY: the pointee is `Sync`, and `Pool::run` keeps it alive until every
+// worker that dereferenced it has finished (see `PoolState::running`).
+unsafe impl Send for JobPtr {}
+
+struct PoolState {
+    generation: u64,
+    job: Option<JobPtr>,
+    /// Workers inside the current job.
+    running: usize,
+    panicked: bool,
+    shutdown: bool,
+}
+
+struct PoolShared {
+    state: Mutex<PoolState>,
+    work: Condvar,
+    done: Condvar,
+}
+
+/// Persistent worker threads that all run the caller's job (which shares
+/// its work out itself) while the caller runs it too.
+struct Pool {
+    shared: Arc<PoolShared>,
+    handles: Vec<JoinHandle<()>>,
+}
+
+impl Pool {
+    fn new(workers: usize) -> Pool {
+        let shared = Arc::new(PoolShared {
+            state: Mutex::new(PoolState {
+                generation: 0,
+                job: None,
+                running: 0,
+                panicked: false,
+                shutdown: false,
+            }),
+            work: Condvar::new(),
+            done: Condvar::new(),
+        });
+        let handles = (0..workers)
+            .map(|_| {
+                let sh = Arc::clone(&shared);
+                std::thread::spawn(move || worker_loop(&sh))
+            })
+            .collect();
+        Pool { shared, handles }
+    }
+
+    fn workers(&self) -> usize {
+        self.handles.len()
+    }
+
+    /// Runs `job` on the calling thread and on every worker that wakes up
+    /// before the caller is done; returns when no worker is inside `job`.
+    fn run(&self, job: &(dyn Fn() + Sync)) {
+        // SAFETY (lifetime erasure): `Finish` below waits, even when `job`
+        // panics on this thread, until no worker is running the job, and
+        // clears it so no late worker can start it.
+        let ptr: *const (dyn Fn() + Sync + '_) = job;
+        let ptr = unsafe {
+            std::mem::transmute::<*const (dyn Fn() + Sync + '_), *const (dyn Fn() + Sync + 'static)>(
+                ptr,
+            )
+        };
+        {
+            let mut st = self.shared.state.lock().unwrap_or_else(|e| e.into_inner());
+            st.generation += 1;
+            st.job = Some(JobPtr(ptr));
+            st.panicked = false;
+        }
+        self.shared.work.notify_all();
+        struct Finish<'a>(&'a PoolShared);
+        impl Drop for Finish<'_> {
+            fn drop(&mut self) {
+                let mut st = self.0.state.lock().unwrap_or_else(|e| e.into_inner());
+                st.job = None;
+                while st.running > 0 {
+                    st = self.0.done.wait(st).unwrap_or_else(|e| e.into_inner());
+                }
+            }
+        }
+        let finish = Finish(&self.shared);
+        job();
+        drop(finish);
+        let panicked = self
+            .shared
+            .state
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .panicked;
+        assert!(!panicked, "a batch worker thread panicked");
+    }
+}
+
+fn worker_loop(sh: &PoolShared) {
+    let mut seen = 0;
+    loop {
+        let job = {
+            let mut st = sh.state.lock().unwrap_or_else(|e| e.into_inner());
+            loop {
+                if st.shutdown {
+                    return;
+                }
+                if st.generation != seen {
+                    if let Some(j) = st.job {
+                        seen = st.generation;
+                        st.running += 1;
+                        break j;
+                    }
+                }
+                st = sh.work.wait(st).unwrap_or_else(|e| e.into_inner());
+            }
+        };
+        // SAFETY: `Pool::run` keeps the job alive while `running > 0`.
+        let ok = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| unsafe { (*job.0)() }))
+            .is_ok();
+        let mut st = sh.state.lock().unwrap_or_else(|e| e.into_inner());
+        st.running -= 1;
+        st.panicked |= !ok;
+        if st.running == 0 {
+            sh.done.notify_all();
+        }
+    }
+}
+
+impl Drop for Pool {
+    fn drop(&mut self) {
+        self.shared
+            .state
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .shutdown = true;
+        self.shared.work.notify_all();
+        for h in self.handles.drain(..) {
+            let _ = h.join();
+        }
+    }
+}
+
+/// A raw pointer that may cross threads (each chunk is written by one thread).
+#[derive(Clone, Copy)]
+struct SyncPtr<T>(*mut T);
+// SAFETY: used only for disjoint ranges claimed once each (see `BatchEnv::step`).
+unsafe impl<T: Send> Send for SyncPtr<T> {}
+unsafe impl<T: Send> Sync for SyncPtr<T> {}
+
+impl<T> SyncPtr<T> {
+    /// # Safety
+    /// `[start, start + len)` must be in bounds and used by no other thread.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn slice(&self, start: usize, len: usize) -> &mut [T] {
+        unsafe { std::slice::from_raw_parts_mut(self.0.add(start), len) }
+    }
+}
 
 /// Output buffers of one batched step, each of length N (x6 for states).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -60,6 +231,8 @@ pub struct BatchEnv {
     slots: Vec<Slot>,
     threads: usize,
     max_steps: u64,
+    /// Worker threads, started on the first parallel step.
+    pool: Option<Pool>,
 }
 
 impl BatchEnv {
@@ -92,6 +265,7 @@ impl BatchEnv {
             slots,
             threads,
             max_steps,
+            pool: None,
         })
     }
 
@@ -177,34 +351,8 @@ impl BatchEnv {
         }
         let max_steps = self.max_steps;
         let threads = self.threads.min(n / MIN_PER_THREAD).max(1);
-        let chunk = n.div_ceil(threads);
-        let work = |slots: &mut [Slot],
-                    acts: &[f64],
-                    st: &mut [f64],
-                    rw: &mut [f64],
-                    oc: &mut [u8],
-                    tr: &mut [bool],
-                    ts: &mut [f64]| {
-            for (k, slot) in slots.iter_mut().enumerate() {
-                let a = [acts[2 * k], acts[2 * k + 1]];
-                // Finite actions on a live env cannot fail.
-                let r = slot.env.step(a).expect("finite action on a live env");
-                let term = &mut ts[k * STATE_DIM..(k + 1) * STATE_DIM];
-                term.copy_from_slice(&r.state);
-                rw[k] = r.reward;
-                oc[k] = r.outcome.map_or(0, |o| o.code());
-                tr[k] = r.outcome.is_none() && max_steps > 0 && slot.env.steps() >= max_steps;
-                let s = if r.outcome.is_some() || tr[k] {
-                    let seed = slot.next_seed();
-                    slot.env.reset(seed)
-                } else {
-                    r.state
-                };
-                st[k * STATE_DIM..(k + 1) * STATE_DIM].copy_from_slice(&s);
-            }
-        };
         if threads == 1 {
-            work(
+            step_range(
                 &mut self.slots,
                 actions,
                 &mut out.states,
@@ -212,33 +360,80 @@ impl BatchEnv {
                 &mut out.outcomes,
                 &mut out.truncated,
                 &mut out.terminal_states,
+                max_steps,
             );
             return Ok(());
         }
-        std::thread::scope(|scope| {
-            let parts = self
-                .slots
-                .chunks_mut(chunk)
-                .zip(actions.chunks(2 * chunk))
-                .zip(out.states.chunks_mut(STATE_DIM * chunk))
-                .zip(out.rewards.chunks_mut(chunk))
-                .zip(out.outcomes.chunks_mut(chunk))
-                .zip(out.truncated.chunks_mut(chunk))
-                .zip(out.terminal_states.chunks_mut(STATE_DIM * chunk));
-            let mut first = None;
-            for ((((((sl, ac), st), rw), oc), tr), ts) in parts {
-                if first.is_none() {
-                    first = Some((sl, ac, st, rw, oc, tr, ts));
-                    continue;
-                }
-                let work = &work;
-                scope.spawn(move || work(sl, ac, st, rw, oc, tr, ts));
+        if self
+            .pool
+            .as_ref()
+            .is_none_or(|p| p.workers() != threads - 1)
+        {
+            self.pool = None; // joins the old workers first
+            self.pool = Some(Pool::new(threads - 1));
+        }
+        let next = AtomicUsize::new(0);
+        let chunks = n.div_ceil(CHUNK);
+        let slots = SyncPtr(self.slots.as_mut_ptr());
+        let st = SyncPtr(out.states.as_mut_ptr());
+        let rw = SyncPtr(out.rewards.as_mut_ptr());
+        let oc = SyncPtr(out.outcomes.as_mut_ptr());
+        let tr = SyncPtr(out.truncated.as_mut_ptr());
+        let ts = SyncPtr(out.terminal_states.as_mut_ptr());
+        let job = || loop {
+            let c = next.fetch_add(1, Ordering::Relaxed);
+            if c >= chunks {
+                break;
             }
-            // The calling thread does the first chunk itself.
-            if let Some((sl, ac, st, rw, oc, tr, ts)) = first {
-                work(sl, ac, st, rw, oc, tr, ts);
+            let (i, m) = (c * CHUNK, CHUNK.min(n - c * CHUNK));
+            // SAFETY: chunk `c` is claimed by exactly one thread (fetch_add),
+            // chunks are disjoint and in bounds (all buffers hold n envs),
+            // and `Pool::run` returns only when every thread is done.
+            unsafe {
+                step_range(
+                    slots.slice(i, m),
+                    &actions[2 * i..2 * (i + m)],
+                    st.slice(STATE_DIM * i, STATE_DIM * m),
+                    rw.slice(i, m),
+                    oc.slice(i, m),
+                    tr.slice(i, m),
+                    ts.slice(STATE_DIM * i, STATE_DIM * m),
+                    max_steps,
+                );
             }
-        });
+        };
+        self.pool.as_ref().expect("pool started").run(&job);
         Ok(())
+    }
+}
+
+/// Steps `slots` (with their actions and output rows), auto-resetting
+/// finished or truncated episodes.
+#[allow(clippy::too_many_arguments)]
+fn step_range(
+    slots: &mut [Slot],
+    acts: &[f64],
+    st: &mut [f64],
+    rw: &mut [f64],
+    oc: &mut [u8],
+    tr: &mut [bool],
+    ts: &mut [f64],
+    max_steps: u64,
+) {
+    for (k, slot) in slots.iter_mut().enumerate() {
+        let a = [acts[2 * k], acts[2 * k + 1]];
+        // Finite actions on a live env cannot fail.
+        let r = slot.env.step(a).expect("finite action on a live env");
+        ts[k * STATE_DIM..(k + 1) * STATE_DIM].copy_from_slice(&r.state);
+        rw[k] = r.reward;
+        oc[k] = r.outcome.map_or(0, |o| o.code());
+        tr[k] = r.outcome.is_none() && max_steps > 0 && slot.env.steps() >= max_steps;
+        let s = if r.outcome.is_some() || tr[k] {
+            let seed = slot.next_seed();
+            slot.env.reset(seed)
+        } else {
+            r.state
+        };
+        st[k * STATE_DIM..(k + 1) * STATE_DIM].copy_from_slice(&s);
     }
 }

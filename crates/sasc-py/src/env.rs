@@ -465,15 +465,11 @@ impl BatchLander {
         let n = self.n;
         let o = &self.out;
         (
-            Array2::from_shape_vec((n, 6), o.states.clone())
-                .expect("n x 6")
-                .into_pyarray(py),
+            array2(py, n, 6, &o.states),
             PyArray1::from_slice(py, &o.rewards),
             PyArray1::from_slice(py, &o.outcomes),
             PyArray1::from_slice(py, &o.truncated),
-            Array2::from_shape_vec((n, 6), o.terminal_states.clone())
-                .expect("n x 6")
-                .into_pyarray(py),
+            array2(py, n, 6, &o.terminal_states),
         )
             .into_pyobject(py)
     }
