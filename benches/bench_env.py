@@ -1,17 +1,22 @@
 """Env stepping speed: Gymnasium's Box2D lander vs sasc (single and batched).
 
-Run: python benches/bench_env.py [--seconds 1.0]
+Run: python benches/bench_env.py [--seconds 1.0] [--repeat 3]
 
-Measures in one run (same machine, same load):
+Measures in one run (same machine, same load), `--repeat` times interleaved,
+and prints the median rate and the median of the per-round ratios (a shared
+machine's load changes from second to second; ratios within a round share it):
 - Gymnasium `LunarLanderContinuous-v3` unwrapped `step` (Box2D);
 - `sasc.envs.LanderEnv.step` unwrapped (Python API over the Rust core);
 - `LanderCore.step` (the binding alone);
-- `BatchLander.step` for N = 64, 256, 1024 (env-steps/s, all threads).
+- `BatchLander.step` for N = 64, 256, 1024 (env-steps/s, all threads) and
+  N = 256 on one thread.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import statistics
 import time
 
 import gymnasium as gym
@@ -34,9 +39,25 @@ def rate(step, reset, seconds: float, per_call: int = 1) -> float:
             return n * per_call / (now - t0)
 
 
+def batch_rate(n: int, actions: np.ndarray, seconds: float, threads: int | None = None) -> float:
+    """Env-steps per second of `BatchLander.step` with `n` envs."""
+    b = _sasc.BatchLander(_sasc.preset_layout("moving"), n, 0, None, 3000)
+    if threads is not None:
+        b.set_threads(threads)
+    j = [0]
+
+    def step() -> bool:
+        j[0] = (j[0] + 1) % len(actions)
+        b.step(actions[j[0]])
+        return False
+
+    return rate(step, lambda: None, seconds, per_call=n)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=1.0)
+    ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
     rng = np.random.default_rng(0)
     acts = rng.uniform(-1, 1, (4096, 2)).astype(np.float32)
@@ -52,12 +73,8 @@ def main() -> None:
     else:  # gymnasium >= 1.0 spells it LunarLander-v3(continuous=True)
         box = gym.make("LunarLander-v3", continuous=True).unwrapped
     box.reset(seed=0)
-    r_box = rate(lambda: box.step(next_action())[2], lambda: box.reset(), args.seconds)
-
     env = LanderEnv(layout="moving")
     env.reset(seed=0)
-    r_env = rate(lambda: env.step(next_action())[2], lambda: env.reset(), args.seconds)
-
     core = _sasc.LanderCore(_sasc.preset_layout("moving"))
     core.reset(0)
     a64 = acts.astype(np.float64)
@@ -71,36 +88,40 @@ def main() -> None:
         k[0] = (k[0] + 1) % len(a64)
         return core.step(a64[k[0]])[2] is not None
 
-    r_core = rate(core_step, core_reset, args.seconds)
+    batch_actions = {n: rng.uniform(-1, 1, (16, n, 2)) for n in (64, 256, 1024)}
+    rows: dict[str, list[float]] = {}
+    ratios: dict[str, list[float]] = {}
+    for _ in range(args.repeat):
+        r = {
+            "box": rate(lambda: box.step(next_action())[2], lambda: box.reset(), args.seconds),
+            "env": rate(lambda: env.step(next_action())[2], lambda: env.reset(), args.seconds),
+            "core": rate(core_step, core_reset, args.seconds),
+        }
+        for n, a in batch_actions.items():
+            r[f"batch{n}"] = batch_rate(n, a, args.seconds)
+        r["batch256t1"] = batch_rate(256, batch_actions[256], args.seconds, threads=1)
+        for key, v in r.items():
+            rows.setdefault(key, []).append(v)
+            ratios.setdefault(key, []).append(v / r["box"])
 
-    print(f"Gymnasium Box2D LunarLanderContinuous unwrapped step: {r_box:12,.0f} steps/s")
+    def line(label: str, key: str, unit: str) -> None:
+        v, q = statistics.median(rows[key]), statistics.median(ratios[key])
+        print(f"{label:<54}{v:12,.0f} {unit}  ({q:.1f}x Box2D)")
+
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
     print(
-        f"sasc LanderEnv.step (unwrapped, Python API):          {r_env:12,.0f} steps/s"
-        f"  ({r_env / r_box:.1f}x Box2D)"
+        f"median of {args.repeat} rounds of {args.seconds:g} s; cores {os.cpu_count()}, "
+        f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}"
     )
     print(
-        f"sasc LanderCore.step (binding only):                   {r_core:12,.0f} steps/s"
-        f"  ({r_core / r_box:.1f}x Box2D)"
+        f"{'Gymnasium Box2D LunarLanderContinuous unwrapped step:':<54}"
+        f"{statistics.median(rows['box']):12,.0f} steps/s"
     )
-    for n in (64, 256, 1024):
-        r_b = batch_rate(n, rng.uniform(-1, 1, (16, n, 2)), args.seconds)
-        print(
-            f"sasc BatchLander.step N={n:5d}:                        {r_b:12,.0f} env-steps/s"
-            f"  ({r_b / r_box:.0f}x Box2D)"
-        )
-
-
-def batch_rate(n: int, actions: np.ndarray, seconds: float) -> float:
-    """Env-steps per second of `BatchLander.step` with `n` envs."""
-    b = _sasc.BatchLander(_sasc.preset_layout("moving"), n, 0, None, 3000)
-    j = [0]
-
-    def step() -> bool:
-        j[0] = (j[0] + 1) % len(actions)
-        b.step(actions[j[0]])
-        return False
-
-    return rate(step, lambda: None, seconds, per_call=n)
+    line("sasc LanderEnv.step (unwrapped, Python API):", "env", "steps/s")
+    line("sasc LanderCore.step (binding only):", "core", "steps/s")
+    for n in batch_actions:
+        line(f"sasc BatchLander.step N={n:5d}:", f"batch{n}", "env-steps/s")
+    line("sasc BatchLander.step N=  256, 1 thread:", "batch256t1", "env-steps/s")
 
 
 if __name__ == "__main__":

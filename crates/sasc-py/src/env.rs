@@ -221,11 +221,17 @@ impl LanderCore {
     ) -> PyResult<Bound<'py, PyTuple>> {
         let a = read_action(action)?;
         let r = self.env.step(a).py()?;
-        let nearest = self
-            .env
-            .safety_context()
-            .nearest_obstacle([r.state[0], r.state[1]], 0.0)
-            .map(|(c, _)| circle_row(c));
+        // Same rule as `SafetyContext::nearest_obstacle` (first of equals),
+        // without cloning the obstacle list.
+        let p = [r.state[0], r.state[1]];
+        let mut nearest: Option<([f64; 5], f64)> = None;
+        for c in self.env.obstacles() {
+            let d = c.clearance(p, 0.0);
+            if nearest.is_none_or(|(_, b)| d.total_cmp(&b).is_lt()) {
+                nearest = Some((circle_row(&c), d));
+            }
+        }
+        let nearest = nearest.map(|n| n.0);
         let info = self.info(py, r.outcome.map(|o| o.as_str()), nearest)?;
         (self.obs(py), r.reward, r.outcome.is_some(), info).into_pyobject(py)
     }
