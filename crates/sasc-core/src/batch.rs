@@ -437,3 +437,31 @@ fn step_range(
         st[k * STATE_DIM..(k + 1) * STATE_DIM].copy_from_slice(&s);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(threads: &[usize]) -> Vec<BatchStep> {
+        let n = 37; // not a multiple of CHUNK
+        let mut b =
+            BatchEnv::new(Layout::moving_obstacles(), EnvConfig::default(), n, 9, 25).unwrap();
+        let mut acts = Rng::new(4);
+        let mut outs = Vec::new();
+        for k in 0..40 {
+            b.set_threads(threads[k % threads.len()]);
+            let a: Vec<f64> = (0..2 * n).map(|_| acts.uniform(-1.0, 1.0)).collect();
+            let mut out = BatchStep::new(n);
+            b.step(&a, &mut out).unwrap();
+            outs.push(out);
+        }
+        outs
+    }
+
+    #[test]
+    fn pool_results_equal_serial_whatever_the_thread_changes() {
+        // Changing the thread count between calls restarts the pool; more
+        // threads than cores only oversubscribes.
+        assert_eq!(run(&[1]), run(&[2, 3, 1, 2, 4]));
+    }
+}
