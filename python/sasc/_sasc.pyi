@@ -25,6 +25,14 @@ class LanderCore:
     def __init__(self, layout_json: str, config_json: str | None = None) -> None: ...
     def reset(self, seed: int) -> NDArray[np.float64]: ...  # (6,)
     def reset_to(self, seed: int, state: ArrayLike) -> NDArray[np.float64]: ...  # (6,)
+    def gym_reset(
+        self, seed: int, initial_state: ArrayLike | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        """reset or reset_to, returning (observation float32 (6,), info) as LanderEnv.reset."""
+    def gym_step(
+        self, action: ArrayLike
+    ) -> tuple[NDArray[np.float32], float, bool, dict[str, Any]]:
+        """One step: (observation float32 (6,), reward, terminated, info); fresh arrays."""
     def step(
         self, action: ArrayLike
     ) -> tuple[
