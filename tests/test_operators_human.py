@@ -55,3 +55,11 @@ def test_act_reads_posted_events():
 def test_bad_device():
     with pytest.raises(InvalidArgumentError, match="device"):
         HumanOperator("wheel")
+
+
+def test_sasc_fly_is_a_cli_subcommand():
+    from sasc.cli import build_parser
+
+    args = build_parser().parse_args(["fly", "--env", "passage", "--shared", "--device", "gamepad"])
+    assert (args.env, args.shared, args.device) == ("passage", True, "gamepad")
+    assert callable(args.func)

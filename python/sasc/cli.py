@@ -19,7 +19,7 @@ import json
 import sys
 
 #: Modules whose ``register(subparsers)`` adds subcommands when importable.
-PLUGINS: tuple[str, ...] = ("sasc.imitation.cli",)
+PLUGINS: tuple[str, ...] = ("sasc.imitation.cli", "sasc.operators.cli")
 
 
 def _positive_int(text: str) -> int:
