@@ -220,8 +220,8 @@ COARSE_GRID: dict[str, list[Any]] = {
 }
 #: Stage 2: a finer grid around the best coarse point, 24 participants per point.
 FINE_GRID: dict[str, list[Any]] = {
-    "aim_sd_range": [(0.8, 1.8), (1.0, 2.0)],
-    "lapse_median": [0.12, 0.16, 0.2],
+    "practice_tau_range": [(150.0, 450.0), (300.0, 900.0)],
+    "lapse_median": [0.08, 0.12, 0.16],
 }
 #: Both stages, in order.
 STAGES = {"coarse": (COARSE_GRID, 12), "fine": (FINE_GRID, 24)}

@@ -52,7 +52,7 @@ class PopulationConfig:
 
     overgain_median: float = 0.1
     overgain_logsd: float = 0.5
-    lapse_median: float = 0.16
+    lapse_median: float = 0.12
     lapse_logsd: float = 0.5
     noise_median: float = 0.15
     noise_logsd: float = 0.4
@@ -68,7 +68,7 @@ class PopulationConfig:
     margin_range: tuple[float, float] = (0.4, 1.2)
     aim_sd_range: tuple[float, float] = (1.0, 2.0)
     prior_weight_range: tuple[float, float] = (30.0, 120.0)
-    practice_tau_range: tuple[float, float] = (150.0, 450.0)
+    practice_tau_range: tuple[float, float] = (300.0, 900.0)
     anticipation_range: tuple[float, float] = (0.0, 0.6)
     sprint_range: tuple[float, float] = (0.0, 1.5)
 
