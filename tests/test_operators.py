@@ -20,6 +20,7 @@ from sasc.operators import (
     visible_info,
 )
 from sasc.operators.base import check_action
+from sasc.operators.calibration import TARGETS, block_rates, naive_user_block
 from sasc.operators.route import plan_route
 
 
@@ -188,3 +189,16 @@ def test_operator_state_round_trip():
     st = json.loads(json.dumps(op.get_state()))
     op2 = SimulatedOperator(make_participant(0, 0), st)
     assert op2.get_state() == op.get_state()
+
+
+def test_calibrated_naive_population_matches_the_paper_user_only_block():
+    # Loose but falsifiable: a small seeded naive population (12 participants x 4
+    # trials per env, Group A's counterbalanced block) must keep the paper's ordering
+    # and land near Table 2's "user-only first" rates; the tolerances are about 2.5
+    # participant-clustered standard errors of this sample size.
+    block = naive_user_block(n=12, seed=3, trials_per_env=4)
+    s, se = block_rates(block, 4)
+    assert s["open"] > s["moving"] > s["passage"], s
+    for env, tol in (("open", 0.2), ("moving", 0.2), ("passage", 0.15)):
+        assert abs(s[env] - TARGETS[env]) <= tol, (env, s, se)
+    assert all(0.0 <= v < 0.2 for v in se.values()), se

@@ -10,7 +10,6 @@ import pytest
 import sasc.envs  # noqa: F401  (registers the ids)
 from sasc.errors import InvalidArgumentError
 from sasc.operators import OperatorParams, SimulatedOperator, fly, make_participant, run_trial
-from sasc.operators.calibration import TARGETS, naive_user_success
 from sasc.operators.simulated import TRUE_A_MAIN
 from sasc.operators.trial import fly_layout, trial_core
 from sasc.study.storage import RECORD_COLUMNS, validate_trajectory
@@ -102,11 +101,3 @@ def test_fly_is_deterministic():
     b = fly_layout(trial_core("moving"), SimulatedOperator(p), 7, 20.0)
     assert a[0] == b[0]
     np.testing.assert_array_equal(a[1]["states"], b[1]["states"])
-
-
-def test_calibrated_naive_population_matches_the_paper_ordering():
-    # Loose but falsifiable: a small seeded naive population (12 x 3 trials per env).
-    s = naive_user_success(n=12, seed=3, trials_per_env=3, max_time_s=60.0)
-    assert s["open"] > s["moving"] > s["passage"]
-    for env, tol in (("open", 0.2), ("moving", 0.2), ("passage", 0.12)):
-        assert abs(s[env] - TARGETS[env]) <= tol, (env, s)
