@@ -52,7 +52,7 @@ class PopulationConfig:
 
     overgain_median: float = 0.1
     overgain_logsd: float = 0.5
-    lapse_median: float = 0.16
+    lapse_median: float = 0.12
     lapse_logsd: float = 0.5
     noise_median: float = 0.15
     noise_logsd: float = 0.4
@@ -65,10 +65,10 @@ class PopulationConfig:
     delay_range: tuple[float, float] = (0.15, 0.35)
     tilt_range: tuple[float, float] = (20.0, 40.0)
     height_range: tuple[float, float] = (3.0, 8.0)
-    margin_range: tuple[float, float] = (0.8, 2.0)
-    aim_sd_range: tuple[float, float] = (0.3, 1.0)
+    margin_range: tuple[float, float] = (0.4, 1.2)
+    aim_sd_range: tuple[float, float] = (1.0, 2.0)
     prior_weight_range: tuple[float, float] = (30.0, 120.0)
-    practice_tau_range: tuple[float, float] = (150.0, 450.0)
+    practice_tau_range: tuple[float, float] = (300.0, 900.0)
     anticipation_range: tuple[float, float] = (0.0, 0.6)
     sprint_range: tuple[float, float] = (0.0, 1.5)
 
