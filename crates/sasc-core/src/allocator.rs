@@ -14,6 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::cost::hull_clearance;
 use crate::error::{Result, SascError};
 use crate::koopman::{KoopmanModel, ModelInput, Workspace};
 use crate::sac::action_to_engine;
@@ -97,8 +98,14 @@ impl Reason {
 #[serde(default)]
 pub struct UnsafePredicate {
     /// Unsafe if the centre of mass is closer than this to an obstacle's
-    /// surface (m) — the paper's predicate.
+    /// surface (m) — the paper's predicate (default off: see
+    /// `obstacle_clearance`).
     pub obstacle_distance: Option<f64>,
+    /// Unsafe if the lander's outline ([`crate::cost::BODY_POINTS`], rotated
+    /// by theta) is closer than this to an obstacle's surface (m). In the
+    /// passage the centre is never more than 1.3 m from a surface, so a
+    /// centre-distance predicate takes the gap away from the operator.
+    pub obstacle_clearance: Option<f64>,
     /// Unsafe if the centre of mass is lower than this above the ground (m).
     pub ground_distance: Option<f64>,
     /// Unsafe if the centre of mass is closer than this to a world edge (m).
@@ -108,16 +115,22 @@ pub struct UnsafePredicate {
     /// Also check the limits along this look-ahead (s) on the model with the
     /// operator's input held; 0 disables.
     pub lookahead: f64,
+    /// Look-ahead (s) for the obstacle limits only (obstacles move during it);
+    /// a dodge of a crossing obstacle takes about a second, longer than is
+    /// useful for the ground/edge/tilt limits with the input held.
+    pub obstacle_lookahead: f64,
 }
 
 impl Default for UnsafePredicate {
     fn default() -> Self {
         UnsafePredicate {
-            obstacle_distance: Some(1.5),
+            obstacle_distance: None,
+            obstacle_clearance: Some(0.4),
             ground_distance: Some(1.0),
             edge_distance: Some(1.0),
             tilt: Some(0.6),
             lookahead: 0.6,
+            obstacle_lookahead: 1.0,
         }
     }
 }
@@ -127,10 +140,12 @@ impl UnsafePredicate {
     pub fn paper(distance: f64) -> Self {
         UnsafePredicate {
             obstacle_distance: Some(distance),
+            obstacle_clearance: None,
             ground_distance: None,
             edge_distance: None,
             tilt: None,
             lookahead: 0.0,
+            obstacle_lookahead: 0.0,
         }
     }
 
@@ -138,6 +153,7 @@ impl UnsafePredicate {
     pub fn validate(&self) -> Result<()> {
         for (n, v) in [
             ("obstacle_distance", self.obstacle_distance),
+            ("obstacle_clearance", self.obstacle_clearance),
             ("ground_distance", self.ground_distance),
             ("edge_distance", self.edge_distance),
             ("tilt", self.tilt),
@@ -148,19 +164,20 @@ impl UnsafePredicate {
                 }
             }
         }
-        if !(self.lookahead.is_finite() && (0.0..=5.0).contains(&self.lookahead)) {
-            return Err(SascError::arg(
-                "lookahead",
-                "a value in [0, 5] s",
-                self.lookahead.to_string(),
-            ));
+        for (n, v) in [
+            ("lookahead", self.lookahead),
+            ("obstacle_lookahead", self.obstacle_lookahead),
+        ] {
+            if !(v.is_finite() && (0.0..=5.0).contains(&v)) {
+                return Err(SascError::arg(n, "a value in [0, 5] s", v.to_string()));
+            }
         }
         Ok(())
     }
 
-    /// Static check of `x` at time offset `t` (obstacles moved by `t`).
+    /// Obstacle limits of `x` at time offset `t` (obstacles moved by `t`).
     #[inline]
-    pub fn check_static(&self, x: &State, t: f64, ctx: &SafetyContext) -> Option<Reason> {
+    fn check_obstacles(&self, x: &State, t: f64, ctx: &SafetyContext) -> Option<Reason> {
         if let Some(d) = self.obstacle_distance {
             if let Some((_, c)) = ctx.nearest_obstacle([x[0], x[1]], t) {
                 if c < d {
@@ -168,6 +185,28 @@ impl UnsafePredicate {
                 }
             }
         }
+        if let Some(d) = self.obstacle_clearance {
+            for c in &ctx.obstacles {
+                if hull_clearance([x[0], x[1], x[2]], c, t).0 < d {
+                    return Some(Reason::ObstacleNear);
+                }
+            }
+        }
+        None
+    }
+
+    /// Static check of `x` at time offset `t` (obstacles moved by `t`).
+    #[inline]
+    pub fn check_static(&self, x: &State, t: f64, ctx: &SafetyContext) -> Option<Reason> {
+        if let Some(r) = self.check_obstacles(x, t, ctx) {
+            return Some(r);
+        }
+        self.check_body(x, ctx)
+    }
+
+    /// Ground, edge and tilt limits of `x`.
+    #[inline]
+    fn check_body(&self, x: &State, ctx: &SafetyContext) -> Option<Reason> {
         if let Some(d) = self.ground_distance {
             if x[1] - ctx.ground_y < d {
                 return Some(Reason::GroundNear);
@@ -199,20 +238,35 @@ impl UnsafePredicate {
         if let Some(r) = self.check_static(x, 0.0, ctx) {
             return Some(r);
         }
-        if self.lookahead <= 0.0 {
+        let dt = model.dt();
+        let body_steps = (self.lookahead / dt).round() as usize;
+        let obstacles = self.obstacle_distance.is_some() || self.obstacle_clearance.is_some();
+        let obst_steps = if obstacles && !ctx.obstacles.is_empty() {
+            (self.obstacle_lookahead / dt).round() as usize
+        } else {
+            0
+        };
+        let steps = body_steps.max(obst_steps);
+        if steps == 0 {
             return None;
         }
         let u = match model.input() {
             ModelInput::Action => *u_h,
             ModelInput::Engine => action_to_engine(u_h),
         };
-        let dt = model.dt();
-        let steps = (self.lookahead / dt).round() as usize;
         let mut xk = *x;
         for k in 1..=steps {
             xk = model.step_ws(&xk, &u, ws);
-            if let Some(r) = self.check_static(&xk, k as f64 * dt, ctx) {
-                return Some(r.predicted());
+            let t = k as f64 * dt;
+            if k <= obst_steps {
+                if let Some(r) = self.check_obstacles(&xk, t, ctx) {
+                    return Some(r.predicted());
+                }
+            }
+            if k <= body_steps {
+                if let Some(r) = self.check_body(&xk, ctx) {
+                    return Some(r.predicted());
+                }
             }
         }
         None

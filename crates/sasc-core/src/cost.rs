@@ -48,6 +48,48 @@ pub struct SafetyCost {
     pub ground_margin: f64,
     /// Clearance below which barriers continue linearly (m).
     pub min_clearance: f64,
+    /// Measure obstacle clearance from the lander's outline ([`BODY_POINTS`],
+    /// rotated by theta) instead of from a disc of `body_radius` around the
+    /// centre of mass. The outline is what touches an obstacle (a 1.97 m wide,
+    /// 1.18 m tall hull with legs), and it makes the barrier depend on tilt.
+    pub hull: bool,
+}
+
+/// The lander's outline relative to its centre of mass (m, upright): hull
+/// corners, leg knees and feet (legs at rest), from the env's geometry
+/// (docs/layouts.md: 1.97 m wide, 0.47 m above and 0.71 m below the centre).
+pub const BODY_POINTS: [[f64; 2]; 10] = [
+    [-0.467, 0.47],
+    [0.467, 0.47],
+    [-0.567, -0.097],
+    [0.567, -0.097],
+    [-0.567, -0.43],
+    [0.567, -0.43],
+    [-0.78, -0.57],
+    [0.78, -0.57],
+    [-0.985, -0.71],
+    [0.985, -0.71],
+];
+
+/// Clearance (m) from the lander's outline at pose (x, y, theta) to the
+/// surface of `c` at time offset `t`, and its gradient w.r.t. (x, y, theta).
+#[inline]
+pub fn hull_clearance(pose: [f64; 3], c: &crate::scene::Circle, t: f64) -> (f64, [f64; 3]) {
+    let centre = c.center_at(t);
+    let (s, co) = pose[2].sin_cos();
+    let mut best = (f64::INFINITY, [0.0; 3]);
+    for b in BODY_POINTS {
+        let (rx, ry) = (co * b[0] - s * b[1], s * b[0] + co * b[1]);
+        let (dx, dy) = (pose[0] + rx - centre[0], pose[1] + ry - centre[1]);
+        let dist = (dx * dx + dy * dy).sqrt();
+        let d = dist - c.radius;
+        if d < best.0 {
+            let n = dist.max(1e-9);
+            // d(rx, ry)/dtheta = (-ry, rx).
+            best = (d, [dx / n, dy / n, (-dx * ry + dy * rx) / n]);
+        }
+    }
+    best
 }
 
 impl Default for SafetyCost {
@@ -65,6 +107,7 @@ impl Default for SafetyCost {
             body_radius: 0.6,
             ground_margin: 0.6,
             min_clearance: 0.1,
+            hull: true,
         }
     }
 }
@@ -138,16 +181,27 @@ impl SafetyCost {
             2.0 * wy * wy * x[4],
             2.0 * wo * wo * x[5],
         ];
-        // Nearest obstacle at its predicted position.
+        // Every obstacle at its predicted position (summed, so that a gap
+        // between two obstacles has its minimum in the middle).
         let p = [x[0], x[1]];
-        if let Some((c, clear)) = ctx.nearest_obstacle(p, t) {
-            let centre = c.center_at(t);
-            let (dxp, dyp) = (p[0] - centre[0], p[1] - centre[1]);
-            let dist = (dxp * dxp + dyp * dyp).sqrt().max(1e-9);
-            let (v, dv) = self.barrier(clear - self.body_radius, self.obstacle_scale);
-            l += v;
-            grad[0] += dv * dxp / dist;
-            grad[1] += dv * dyp / dist;
+        for c in &ctx.obstacles {
+            if self.hull {
+                let (d, g) = hull_clearance([x[0], x[1], x[2]], c, t);
+                let (v, dv) = self.barrier(d, self.obstacle_scale);
+                l += v;
+                grad[0] += dv * g[0];
+                grad[1] += dv * g[1];
+                grad[2] += dv * g[2];
+            } else {
+                let centre = c.center_at(t);
+                let (dxp, dyp) = (p[0] - centre[0], p[1] - centre[1]);
+                let dist = (dxp * dxp + dyp * dyp).sqrt().max(1e-9);
+                let clear = dist - c.radius;
+                let (v, dv) = self.barrier(clear - self.body_radius, self.obstacle_scale);
+                l += v;
+                grad[0] += dv * dxp / dist;
+                grad[1] += dv * dyp / dist;
+            }
         }
         let (v, dv) = self.barrier(x[1] - ctx.ground_y - self.ground_margin, self.ground_scale);
         l += v;

@@ -41,18 +41,50 @@ pub enum Nominal {
     Hover,
     /// The operator's input held over the horizon.
     Operator,
+    /// A task-free stabilising feedback evaluated along the horizon: bring
+    /// the velocity and spin to zero and the hull upright (a cascade on the
+    /// model's own hover trim and input gains, see [`Gains`]). SAC then
+    /// improves on a nominal that is itself stable, so longer horizons stay
+    /// meaningful; run alone it hovers.
+    Stabilize,
 }
 
+/// Linearised gains of the model at the current position, used by the
+/// [`Nominal::Stabilize`] feedback (model input space).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gains {
+    /// Hover trim (main, side).
+    pub trim: Action,
+    /// d(vy rate)/d(main) (m/s^2 per unit).
+    pub a_main: f64,
+    /// d(omega rate)/d(side) (rad/s^2 per unit).
+    pub b_side: f64,
+    /// d(vx rate)/d(theta) at the trim (m/s^2 per rad).
+    pub ax_theta: f64,
+}
+
+/// Velocity gain of the stabilising feedback (1/s): wanted ax = -K vx.
+const STAB_KVX: f64 = 1.0;
+/// Vertical velocity gain (1/s).
+const STAB_KVY: f64 = 2.0;
+/// Largest tilt the feedback asks for (rad).
+const STAB_TILT: f64 = 0.3;
+/// Attitude cascade: wanted spin = K_SPIN (theta* - theta), angular
+/// acceleration = K_ATT (spin* - omega) (the simulated operators' gains).
+const STAB_K_SPIN: f64 = 2.0;
+const STAB_K_ATT: f64 = 4.0;
+
 impl Nominal {
-    /// Parses `"zero"`, `"hover"` or `"operator"`.
+    /// Parses `"zero"`, `"hover"`, `"operator"` or `"stabilize"`.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
             "zero" => Ok(Nominal::Zero),
             "hover" => Ok(Nominal::Hover),
             "operator" => Ok(Nominal::Operator),
+            "stabilize" => Ok(Nominal::Stabilize),
             _ => Err(SascError::arg(
                 "nominal",
-                "\"zero\", \"hover\" or \"operator\"",
+                "\"zero\", \"hover\", \"operator\" or \"stabilize\"",
                 format!("{s:?}"),
             )),
         }
@@ -63,6 +95,7 @@ impl Nominal {
             Nominal::Zero => "zero",
             Nominal::Hover => "hover",
             Nominal::Operator => "operator",
+            Nominal::Stabilize => "stabilize",
         }
     }
 }
@@ -232,6 +265,10 @@ pub struct Sac {
     rho: Vec<[f64; 6]>,
     /// prefix[k] = dt * sum_{j=1..k} l(x_j).
     prefix: Vec<f64>,
+    /// Nominal input at each step.
+    u1s: Vec<Action>,
+    /// Feedback gains of this decision (Stabilize nominal).
+    gains: Gains,
 }
 
 impl Sac {
@@ -258,6 +295,13 @@ impl Sac {
             b: vec![[[0.0; 2]; 6]; n],
             rho: vec![[0.0; 6]; n + 1],
             prefix: vec![0.0; n + 1],
+            u1s: vec![[0.0; 2]; n],
+            gains: Gains {
+                trim: [0.0; 2],
+                a_main: 0.0,
+                b_side: 0.0,
+                ax_theta: 0.0,
+            },
         })
     }
 
@@ -322,9 +366,62 @@ impl Sac {
         self.saturate(&u)
     }
 
+    /// The model's gains at `x`'s position (for [`Nominal::Stabilize`]).
+    pub fn gains(&mut self, x: &State) -> Gains {
+        let trim = self.hover_trim(x);
+        let xc = [x[0], x[1], 0.0, 0.0, 0.0, 0.0];
+        let (_, a, b) = self.model.step_jac_ws(&xc, &trim, &mut self.ws);
+        let dt = self.model.dt();
+        Gains {
+            trim,
+            a_main: b[4][0] / dt,
+            b_side: b[5][1] / dt,
+            ax_theta: a[3][2] / dt,
+        }
+    }
+
+    /// The stabilising feedback at `x` (model input space, within the input
+    /// bounds but not projected onto the engines' feasible set: the model is
+    /// affine in the input, so a fractional command is its average effect).
+    #[inline]
+    fn stabilize(&self, x: &State) -> Action {
+        let g = &self.gains;
+        let theta_star = if g.ax_theta.abs() > 1e-6 {
+            (-STAB_KVX * x[3] / g.ax_theta).clamp(-STAB_TILT, STAB_TILT)
+        } else {
+            0.0
+        };
+        let alpha = STAB_K_ATT * (STAB_K_SPIN * (theta_star - x[2]) - x[5]);
+        let side = if g.b_side.abs() > 1e-6 {
+            alpha / g.b_side
+        } else {
+            0.0
+        };
+        let main = if g.a_main.abs() > 1e-6 {
+            (g.trim[0] - STAB_KVY * x[4] / g.a_main) / x[2].cos().max(0.5)
+        } else {
+            g.trim[0]
+        };
+        let (lo, hi) = self.bounds();
+        [main.clamp(lo[0], hi[0]), side.clamp(lo[1], hi[1])]
+    }
+
+    /// Nominal input at `x` given the decision's constant nominal `u1c`.
+    #[inline]
+    fn u1_at(&self, x: &State, u1c: &Action) -> Action {
+        match self.cfg.nominal {
+            Nominal::Stabilize => self.stabilize(x),
+            _ => *u1c,
+        }
+    }
+
     /// Nominal control in model input space.
     fn nominal(&mut self, x: &State, u_h: &Action) -> Action {
         match self.cfg.nominal {
+            Nominal::Stabilize => {
+                self.gains = self.gains(x);
+                self.stabilize(x)
+            }
             Nominal::Zero => match self.model.input() {
                 ModelInput::Action => [-1.0, 0.0],
                 ModelInput::Engine => [0.0, 0.0],
@@ -351,8 +448,8 @@ impl Sac {
         let mut j = self.prefix[s0];
         let mut g = [0.0; 6];
         for k in s0..self.n {
-            let u = if k < s1 { u2 } else { u1 };
-            x = self.model.step_ws(&x, u, &mut self.ws);
+            let u = if k < s1 { *u2 } else { self.u1_at(&x, u1) };
+            x = self.model.step_ws(&x, &u, &mut self.ws);
             j += dt * self.cost.eval_grad(&x, (k + 1) as f64 * dt, ctx, &mut g);
         }
         j
@@ -371,7 +468,9 @@ impl Sac {
         self.prefix[0] = 0.0;
         let mut lx = [0.0; 6];
         for k in 0..n {
-            let (next, a, b) = self.model.step_jac_ws(&self.xs[k], &u1, &mut self.ws);
+            let uk = self.u1_at(&self.xs[k], &u1);
+            self.u1s[k] = uk;
+            let (next, a, b) = self.model.step_jac_ws(&self.xs[k], &uk, &mut self.ws);
             self.xs[k + 1] = next;
             self.a[k] = a;
             self.b[k] = b;
@@ -427,6 +526,7 @@ impl Sac {
             let m00 = v[0] * v[0] + r0;
             let m01 = v[0] * v[1];
             let m11 = v[1] * v[1] + r1;
+            let u1 = self.u1s[k];
             let s = v[0] * u1[0] + v[1] * u1[1] + alpha;
             let det = m00 * m11 - m01 * m01;
             let rhs = [v[0] * s, v[1] * s];
@@ -446,7 +546,7 @@ impl Sac {
             }
         }
         let mut out = SacOutput {
-            u_a: self.to_action(&u1),
+            u_a: self.to_action(&self.saturate(&u1)),
             tau: f64::NAN,
             duration: 0.0,
             j_nominal: j1,

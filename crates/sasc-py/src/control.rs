@@ -35,11 +35,14 @@ const KEYS: &[&str] = &[
     "body_radius",
     "ground_margin",
     "min_clearance",
+    "hull",
     "obstacle_distance",
+    "obstacle_clearance",
     "ground_distance",
     "edge_distance",
     "tilt",
     "lookahead",
+    "obstacle_lookahead",
     "on_disagree",
 ];
 
@@ -133,11 +136,12 @@ pub fn fill_context(d: &Bound<'_, PyAny>, ctx: &mut SafetyContext) -> PyResult<(
 /// Args:
 ///     model: a fitted KoopmanModel.
 ///     **config: SAC (horizon, gamma, r, beta, max_duration, backtracks, omega,
-///         nominal = "zero" | "hover" | "operator"), cost (w_theta, w_vx, w_vy,
+///         nominal = "zero" | "hover" | "operator" | "stabilize"), cost (w_theta, w_vx, w_vy,
 ///         w_omega, barrier_weight, order, obstacle_scale, ground_scale,
-///         edge_scale, body_radius, ground_margin, min_clearance), unsafe
-///         predicate (obstacle_distance, ground_distance, edge_distance, tilt:
-///         number or None; lookahead in s) and on_disagree = "zero" |
+///         edge_scale, body_radius, ground_margin, min_clearance, hull: bool),
+///         unsafe predicate (obstacle_distance, obstacle_clearance,
+///         ground_distance, edge_distance, tilt: number or None; lookahead,
+///         obstacle_lookahead in s) and on_disagree = "zero" |
 ///         "autonomy" | "project". Defaults in docs/control.md.
 #[pyclass(name = "SafetyController", module = "sasc._sasc")]
 pub struct PySafetyController {
@@ -201,6 +205,13 @@ impl PySafetyController {
                     "body_radius" => cost.body_radius = num(&v)?,
                     "ground_margin" => cost.ground_margin = num(&v)?,
                     "min_clearance" => cost.min_clearance = num(&v)?,
+                    "hull" => {
+                        cost.hull = v
+                            .extract()
+                            .map_err(|_| bad("hull", "a bool", v.to_string()))?
+                    }
+                    "obstacle_clearance" => pred.obstacle_clearance = opt_f64(&v, &k)?,
+                    "obstacle_lookahead" => pred.obstacle_lookahead = num(&v)?,
                     "obstacle_distance" => pred.obstacle_distance = opt_f64(&v, &k)?,
                     "ground_distance" => pred.ground_distance = opt_f64(&v, &k)?,
                     "edge_distance" => pred.edge_distance = opt_f64(&v, &k)?,
@@ -269,6 +280,9 @@ impl PySafetyController {
             d.set_item(k, v)?;
         }
         d.set_item("order", c.order)?;
+        d.set_item("hull", c.hull)?;
+        d.set_item("obstacle_clearance", p.obstacle_clearance)?;
+        d.set_item("obstacle_lookahead", p.obstacle_lookahead)?;
         d.set_item("obstacle_distance", p.obstacle_distance)?;
         d.set_item("ground_distance", p.ground_distance)?;
         d.set_item("edge_distance", p.edge_distance)?;
