@@ -34,8 +34,12 @@ pub struct SafetyCost {
     pub barrier_weight: f64,
     /// Polynomial order of the barriers (paper: 8).
     pub order: i32,
-    /// Obstacle barrier length scale s (m).
+    /// Obstacle barrier length scale s (m) of a static obstacle.
     pub obstacle_scale: f64,
+    /// Extra obstacle scale per m/s of the obstacle's speed (s): a moving
+    /// obstacle is felt from further away, `s = obstacle_scale +
+    /// obstacle_speed_scale |v|` (a reaction time times the closing speed).
+    pub obstacle_speed_scale: f64,
     /// Ground barrier length scale (m).
     pub ground_scale: f64,
     /// World-edge barrier length scale (m); 0 disables the edge barriers.
@@ -101,7 +105,8 @@ impl Default for SafetyCost {
             w_omega: 10.0,
             barrier_weight: 1.0,
             order: 8,
-            obstacle_scale: 2.0,
+            obstacle_scale: 0.6,
+            obstacle_speed_scale: 0.35,
             ground_scale: 1.5,
             edge_scale: 6.0,
             body_radius: 0.6,
@@ -122,6 +127,7 @@ impl SafetyCost {
             ("w_omega", self.w_omega),
             ("barrier_weight", self.barrier_weight),
             ("obstacle_scale", self.obstacle_scale),
+            ("obstacle_speed_scale", self.obstacle_speed_scale),
             ("ground_scale", self.ground_scale),
             ("edge_scale", self.edge_scale),
             ("body_radius", self.body_radius),
@@ -185,9 +191,11 @@ impl SafetyCost {
         // between two obstacles has its minimum in the middle).
         let p = [x[0], x[1]];
         for c in &ctx.obstacles {
+            let speed = (c.velocity[0] * c.velocity[0] + c.velocity[1] * c.velocity[1]).sqrt();
+            let scale = self.obstacle_scale + self.obstacle_speed_scale * speed;
             if self.hull {
                 let (d, g) = hull_clearance([x[0], x[1], x[2]], c, t);
-                let (v, dv) = self.barrier(d, self.obstacle_scale);
+                let (v, dv) = self.barrier(d, scale);
                 l += v;
                 grad[0] += dv * g[0];
                 grad[1] += dv * g[1];
@@ -197,7 +205,7 @@ impl SafetyCost {
                 let (dxp, dyp) = (p[0] - centre[0], p[1] - centre[1]);
                 let dist = (dxp * dxp + dyp * dyp).sqrt().max(1e-9);
                 let clear = dist - c.radius;
-                let (v, dv) = self.barrier(clear - self.body_radius, self.obstacle_scale);
+                let (v, dv) = self.barrier(clear - self.body_radius, scale);
                 l += v;
                 grad[0] += dv * dxp / dist;
                 grad[1] += dv * dyp / dist;

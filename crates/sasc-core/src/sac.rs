@@ -131,14 +131,14 @@ pub struct SacConfig {
 impl Default for SacConfig {
     fn default() -> Self {
         SacConfig {
-            horizon: 0.6,
+            horizon: 1.0,
             gamma: -5.0,
             r: [1.0, 1.0],
             beta: 1.6,
             max_duration: 0.2,
             backtracks: 4,
             omega: 0.5,
-            nominal: Nominal::Hover,
+            nominal: Nominal::Stabilize,
             search_window: 0.1,
         }
     }

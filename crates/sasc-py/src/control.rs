@@ -30,6 +30,7 @@ const KEYS: &[&str] = &[
     "barrier_weight",
     "order",
     "obstacle_scale",
+    "obstacle_speed_scale",
     "ground_scale",
     "edge_scale",
     "body_radius",
@@ -138,7 +139,8 @@ pub fn fill_context(d: &Bound<'_, PyAny>, ctx: &mut SafetyContext) -> PyResult<(
 ///     **config: SAC (horizon, gamma, r, beta, max_duration, backtracks, omega,
 ///         nominal = "zero" | "hover" | "operator" | "stabilize"), cost (w_theta, w_vx, w_vy,
 ///         w_omega, barrier_weight, order, obstacle_scale, ground_scale,
-///         edge_scale, body_radius, ground_margin, min_clearance, hull: bool),
+///         obstacle_speed_scale, edge_scale, body_radius, ground_margin,
+///         min_clearance, hull: bool),
 ///         unsafe predicate (obstacle_distance, obstacle_clearance,
 ///         ground_distance, edge_distance, tilt: number or None; lookahead,
 ///         obstacle_lookahead in s) and on_disagree = "zero" |
@@ -200,6 +202,7 @@ impl PySafetyController {
                             .map_err(|_| bad("order", "an integer", v.to_string()))?
                     }
                     "obstacle_scale" => cost.obstacle_scale = num(&v)?,
+                    "obstacle_speed_scale" => cost.obstacle_speed_scale = num(&v)?,
                     "ground_scale" => cost.ground_scale = num(&v)?,
                     "edge_scale" => cost.edge_scale = num(&v)?,
                     "body_radius" => cost.body_radius = num(&v)?,
@@ -271,6 +274,7 @@ impl PySafetyController {
             ("w_omega", c.w_omega),
             ("barrier_weight", c.barrier_weight),
             ("obstacle_scale", c.obstacle_scale),
+            ("obstacle_speed_scale", c.obstacle_speed_scale),
             ("ground_scale", c.ground_scale),
             ("edge_scale", c.edge_scale),
             ("body_radius", c.body_radius),
