@@ -179,22 +179,43 @@ def test_decide_batch_matches_decide():
         assert codes[d["mode"]] == out["mode"][i] and d["reason"] == out["reason"][i]
 
 
+def _hull_clearance(x, centre, radius):
+    """Clearance of the lander's outline (sasc_core::cost::BODY_POINTS) to a circle."""
+    pts = np.array(
+        [
+            [-0.467, 0.47], [0.467, 0.47], [-0.567, -0.097], [0.567, -0.097],
+            [-0.567, -0.43], [0.567, -0.43], [-0.78, -0.57], [0.78, -0.57],
+            [-0.985, -0.71], [0.985, -0.71],
+        ]
+    )  # fmt: skip
+    c, s = np.cos(x[2]), np.sin(x[2])
+    w = x[:2] + pts @ np.array([[c, s], [-s, c]])
+    return float(np.min(np.hypot(w[:, 0] - centre[0], w[:, 1] - centre[1])) - radius)
+
+
 def test_obstacle_repels_the_autonomy():
-    """Next to an obstacle the autonomy's closed loop (on its model) gains
-    clearance; without the obstacle it holds its height."""
+    """Next to an obstacle the autonomy's closed loop (on its model) never lets
+    the hull touch it and gains clearance (barrier on the hull outline); without
+    the obstacle it holds its height."""
     m = default_model("box2d")
 
-    def run(obstacles):
+    def run(obstacles, steps=150):
         c = SafetyController(m)
         ctx = {**CTX, "obstacles": obstacles}
         x = np.array([10.0, 10.0, 0.0, 0.0, 0.0, 0.0])
-        for _ in range(50):
+        clear = []
+        for _ in range(steps):
             x = m.predict(x, _engine(c.autonomy(x, ctx)))
-        return x
+            if len(obstacles):
+                clear.append(_hull_clearance(x, obstacles[0, :2], obstacles[0, 2]))
+        return x, clear
 
-    near = run(np.array([[12.0, 10.0, 1.0, 0.0, 0.0]]))
-    assert np.hypot(near[0] - 12.0, near[1] - 10.0) - 1.0 > 1.5
-    free = run(np.zeros((0, 5)))
+    for ox in (11.8, 12.0):
+        start = _hull_clearance(np.array([10.0, 10, 0, 0, 0, 0]), (ox, 10.0), 1.0)
+        assert start < 0.25
+        _, clear = run(np.array([[ox, 10.0, 1.0, 0.0, 0.0]]))
+        assert min(clear) > 0.0 and clear[-1] > 0.5, (ox, min(clear), clear[-1])
+    free, _ = run(np.zeros((0, 5)), 50)
     assert abs(free[1] - 10.0) < 1.0 and abs(free[2]) < 0.2
 
 
