@@ -69,6 +69,7 @@ fn predictive_predicate_hands_over_before_the_static_one() {
     let mut stat = mk(UnsafePredicate::paper(1.0));
     let mut pred = mk(UnsafePredicate {
         lookahead: 0.6,
+        obstacle_lookahead: 0.6,
         ..UnsafePredicate::paper(1.0)
     });
     // Flying right at 4 m/s towards the obstacle, 3 m of clearance: statically safe.
