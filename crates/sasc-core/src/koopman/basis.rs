@@ -21,6 +21,35 @@ pub trait Basis: Send + Sync + std::fmt::Debug {
     /// Writes d psi / du (dim x 2, row-major) into `out`.
     fn jac_u(&self, x: &State, u: &Action, out: &mut [f64]);
 
+    /// Writes psi for `n` consecutive samples column by column:
+    /// `out[j * stride + r] = psi_j(x_r, u_r)` with `x_r = states[6r..6r+6]`
+    /// and `u_r = actions[2r..2r+2]` (the EDMD accumulation's layout). The
+    /// default calls [`Basis::eval`] per sample; bases override it to fill
+    /// whole columns at once. Values must equal `eval`'s exactly.
+    fn eval_columns(
+        &self,
+        states: &[f64],
+        actions: &[f64],
+        n: usize,
+        out: &mut [f64],
+        stride: usize,
+    ) {
+        let d = self.dim();
+        let mut row = vec![0.0; d];
+        for r in 0..n {
+            let x: State = states[r * STATE_DIM..(r + 1) * STATE_DIM]
+                .try_into()
+                .expect("slice of STATE_DIM");
+            let u: Action = actions[r * ACTION_DIM..(r + 1) * ACTION_DIM]
+                .try_into()
+                .expect("slice of ACTION_DIM");
+            self.eval(&x, &u, &mut row);
+            for (j, v) in row.iter().enumerate() {
+                out[j * stride + r] = *v;
+            }
+        }
+    }
+
     /// Adds W dpsi/dx to `a` and W dpsi/du to `b`, for coefficients `w`
     /// (row-major 6 x dim). `jx`, `ju` are scratch of dim*6 and dim*2. The
     /// default goes through the dense Jacobians; bases with sparse structure
@@ -104,6 +133,48 @@ impl Basis for PaperBasis {
         out[22] = u[0] * s;
         out[23] = u[1] * c;
         out[24] = u[1] * s;
+    }
+
+    fn eval_columns(
+        &self,
+        states: &[f64],
+        actions: &[f64],
+        n: usize,
+        out: &mut [f64],
+        stride: usize,
+    ) {
+        assert!(states.len() >= n * STATE_DIM && actions.len() >= n * ACTION_DIM);
+        assert!(n <= stride && out.len() >= (PAPER_DIM - 1) * stride + n);
+        // Columns 0..9 and 21..25 per sample (sin_cos is scalar), then the
+        // u_k * x_i columns as whole-column products (vectorised); the same
+        // operations as `eval`, so the values are bit-identical.
+        let (xs, us) = (&states[..n * STATE_DIM], &actions[..n * ACTION_DIM]);
+        for r in 0..n {
+            let x = &xs[r * STATE_DIM..(r + 1) * STATE_DIM];
+            let u = &us[r * ACTION_DIM..(r + 1) * ACTION_DIM];
+            let (s, c) = x[2].sin_cos();
+            out[r] = 1.0;
+            for i in 0..STATE_DIM {
+                out[(1 + i) * stride + r] = x[i];
+            }
+            out[7 * stride + r] = u[0];
+            out[8 * stride + r] = u[1];
+            out[21 * stride + r] = u[0] * c;
+            out[22 * stride + r] = u[0] * s;
+            out[23 * stride + r] = u[1] * c;
+            out[24 * stride + r] = u[1] * s;
+        }
+        let (head, tail) = out.split_at_mut(9 * stride);
+        for k in 0..ACTION_DIM {
+            let uk = &head[(7 + k) * stride..(7 + k) * stride + n];
+            for i in 0..STATE_DIM {
+                let xi = &head[(1 + i) * stride..(1 + i) * stride + n];
+                let o = (k * STATE_DIM + i) * stride;
+                for ((dst, a), b) in tail[o..o + n].iter_mut().zip(uk).zip(xi) {
+                    *dst = a * b;
+                }
+            }
+        }
     }
 
     #[inline]
@@ -236,6 +307,26 @@ mod tests {
         fn jac_u(&self, x: &State, u: &Action, out: &mut [f64]) {
             PaperBasis.jac_u(x, u, out)
         }
+    }
+
+    #[test]
+    fn column_evaluation_equals_eval_bit_for_bit() {
+        let n = 7;
+        let states: Vec<f64> = (0..n * 6)
+            .map(|k| ((k * 29 % 53) as f64 - 26.0) / 7.0)
+            .collect();
+        let actions: Vec<f64> = (0..n * 2)
+            .map(|k| ((k * 17 % 23) as f64 - 11.0) / 11.0)
+            .collect();
+        let stride = 9;
+        let (mut fast, mut slow) = (vec![0.0; 25 * stride], vec![0.0; 25 * stride]);
+        PaperBasis.eval_columns(&states, &actions, n, &mut fast, stride);
+        Generic.eval_columns(&states, &actions, n, &mut slow, stride);
+        assert_eq!(fast, slow);
+        let mut row = vec![0.0; 25];
+        let x: State = states[12..18].try_into().unwrap();
+        PaperBasis.eval(&x, &[actions[4], actions[5]], &mut row);
+        assert!((0..25).all(|j| slow[j * stride + 2] == row[j]));
     }
 
     #[test]

@@ -11,17 +11,21 @@
 
 use std::sync::Arc;
 
-use nalgebra::{DMatrix, DMatrixView, SymmetricEigen};
+use nalgebra::{DMatrix, SymmetricEigen};
 
 use super::basis::Basis;
 use super::model::{FitMeta, KoopmanModel, ModelInput};
 use crate::error::{ensure_finite, Result, SascError};
 use crate::scene::{ACTION_DIM, STATE_DIM};
 
-/// Rows per block of the blocked accumulation (one gemm per block).
-const BLOCK: usize = 2048;
-/// Above this many transitions in one call, accumulate on two threads.
-const PARALLEL_MIN: usize = 40_000;
+mod gram;
+
+/// Transitions per chunk: each chunk is summed on its own (by whichever
+/// thread takes it) and chunks are merged in index order, so the sums are
+/// bit-identical for any number of threads.
+const CHUNK: usize = 8192;
+/// At most this many accumulation threads per trajectory.
+const MAX_THREADS: usize = 8;
 
 /// Running sums of one accumulation.
 #[derive(Debug, Clone)]
@@ -42,7 +46,7 @@ impl Sums {
         }
     }
 
-    fn add(&mut self, o: &Sums) {
+    fn add(&mut self, o: &gram::ChunkSums) {
         self.g += &o.g;
         self.a += &o.a;
         for (s, v) in self.sum_psi.iter_mut().zip(&o.sum_psi) {
@@ -52,53 +56,72 @@ impl Sums {
     }
 }
 
-/// Accumulates transitions `t0..t1` of one trajectory (flat arrays).
-///
-/// Each block of psi rows is written row-major straight from `Basis::eval`,
-/// which is the column-major d x rows matrix Q; then G += Q Q^T and
-/// A += Q Y^T go through nalgebra's `gemm` (matrixmultiply, strided views;
-/// `gemm_tr` would fall back to column dot products).
-fn accumulate(basis: &dyn Basis, states: &[f64], actions: &[f64], t0: usize, t1: usize) -> Sums {
-    let d = basis.dim();
-    let mut sums = Sums::zeros(d);
-    let mut psi = vec![0.0; BLOCK * d];
-    let mut dx = vec![0.0; BLOCK * STATE_DIM];
-    let mut t = t0;
-    while t < t1 {
-        let rows = (t1 - t).min(BLOCK);
-        for r in 0..rows {
-            let k = t + r;
-            let x: [f64; STATE_DIM] = states[k * STATE_DIM..(k + 1) * STATE_DIM]
-                .try_into()
-                .expect("slice of STATE_DIM");
-            let u: [f64; ACTION_DIM] = actions[k * ACTION_DIM..(k + 1) * ACTION_DIM]
-                .try_into()
-                .expect("slice of ACTION_DIM");
-            let row = &mut psi[r * d..(r + 1) * d];
-            basis.eval(&x, &u, row);
-            for (s, v) in sums.sum_psi.iter_mut().zip(row.iter()) {
-                *s += v;
+/// Number of worker threads for `chunks` chunks.
+fn threads_for(chunks: usize) -> usize {
+    let hw = std::thread::available_parallelism().map_or(1, |n| n.get());
+    hw.min(MAX_THREADS).min(chunks).max(1)
+}
+
+/// Adds all transitions of one trajectory to `sums`, chunk by chunk in
+/// order; chunks are computed on `threads` threads (taken from a shared
+/// counter, so the load balances) but merged in index order.
+fn accumulate_into(
+    sums: &mut Sums,
+    basis: &dyn Basis,
+    states: &[f64],
+    actions: &[f64],
+    t: usize,
+    threads: usize,
+) {
+    let n_chunks = t.div_ceil(CHUNK);
+    let chunk =
+        |c: usize| gram::accumulate(basis, states, actions, c * CHUNK, ((c + 1) * CHUNK).min(t));
+    if threads <= 1 || n_chunks <= 1 {
+        for c in 0..n_chunks {
+            sums.add(&chunk(c));
+        }
+        return;
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let mut parts: Vec<Option<gram::ChunkSums>> = vec![None; n_chunks];
+    std::thread::scope(|s| {
+        let work = || {
+            let mut mine = Vec::new();
+            loop {
+                let c = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if c >= n_chunks {
+                    return mine;
+                }
+                mine.push((c, chunk(c)));
             }
-            let next = &states[(k + 1) * STATE_DIM..(k + 2) * STATE_DIM];
-            for i in 0..STATE_DIM {
-                dx[r * STATE_DIM + i] = next[i] - x[i];
+        };
+        let handles: Vec<_> = (1..threads).map(|_| s.spawn(work)).collect();
+        for (c, p) in work() {
+            parts[c] = Some(p);
+        }
+        for h in handles {
+            for (c, p) in h.join().expect("accumulation thread") {
+                parts[c] = Some(p);
             }
         }
-        let q = DMatrixView::from_slice(&psi[..rows * d], d, rows);
-        let qt = DMatrixView::from_slice_with_strides(&psi[..rows * d], rows, d, d, 1);
-        let yt = DMatrixView::from_slice_with_strides(
-            &dx[..rows * STATE_DIM],
-            rows,
-            STATE_DIM,
-            STATE_DIM,
-            1,
-        );
-        sums.g.gemm(1.0, &q, &qt, 1.0);
-        sums.a.gemm(1.0, &q, &yt, 1.0);
-        sums.n += rows;
-        t += rows;
+    });
+    for p in parts {
+        sums.add(&p.expect("every chunk is computed"));
     }
-    sums
+}
+
+/// True when every value is finite (vectorisable: x * 0 is NaN exactly for
+/// infinities and NaN; the finer check with its message runs only on failure).
+fn all_finite(values: &[f64]) -> bool {
+    let mut acc = [0.0_f64; 4];
+    let mut it = values.chunks_exact(4);
+    for c in &mut it {
+        for l in 0..4 {
+            acc[l] += c[l] * 0.0;
+        }
+    }
+    let tail: f64 = it.remainder().iter().map(|v| v * 0.0).sum();
+    (acc[0] + acc[1] + acc[2] + acc[3] + tail) == 0.0
 }
 
 /// Incremental EDMD over a basis.
@@ -170,21 +193,14 @@ impl Edmd {
                 format!("{} values", actions.len()),
             ));
         }
-        ensure_finite("states", states)?;
-        ensure_finite("actions", actions)?;
-        let basis = &*self.basis;
-        let part = if t >= PARALLEL_MIN {
-            let mid = t / 2;
-            std::thread::scope(|s| {
-                let h = s.spawn(|| accumulate(basis, states, actions, mid, t));
-                let mut p = accumulate(basis, states, actions, 0, mid);
-                p.add(&h.join().expect("accumulation thread"));
-                p
-            })
-        } else {
-            accumulate(basis, states, actions, 0, t)
-        };
-        self.sums.add(&part);
+        if !all_finite(states) {
+            ensure_finite("states", states)?;
+        }
+        if !all_finite(actions) {
+            ensure_finite("actions", actions)?;
+        }
+        let threads = threads_for(t.div_ceil(CHUNK));
+        accumulate_into(&mut self.sums, &*self.basis, states, actions, t, threads);
         self.n_traj += 1;
         Ok(())
     }
@@ -334,4 +350,121 @@ fn solve(g: &DMatrix<f64>, a: &DMatrix<f64>) -> Result<DMatrix<f64>> {
         ));
     }
     Ok(wt.transpose())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::koopman::basis::PaperBasis;
+    use nalgebra::DMatrixView;
+
+    /// The previous implementation (dense gemm per block of 2048 rows), kept
+    /// as the reference the tiled symmetric accumulation must reproduce.
+    fn reference(basis: &dyn Basis, states: &[f64], actions: &[f64]) -> Sums {
+        const B: usize = 2048;
+        let d = basis.dim();
+        let t1 = actions.len() / ACTION_DIM;
+        let mut sums = Sums::zeros(d);
+        let mut psi = vec![0.0; B * d];
+        let mut dx = vec![0.0; B * STATE_DIM];
+        let mut t = 0;
+        while t < t1 {
+            let rows = (t1 - t).min(B);
+            for r in 0..rows {
+                let k = t + r;
+                let x: [f64; 6] = states[k * 6..k * 6 + 6].try_into().unwrap();
+                let u: [f64; 2] = actions[k * 2..k * 2 + 2].try_into().unwrap();
+                let row = &mut psi[r * d..(r + 1) * d];
+                basis.eval(&x, &u, row);
+                for (s, v) in sums.sum_psi.iter_mut().zip(row.iter()) {
+                    *s += v;
+                }
+                for i in 0..6 {
+                    dx[r * 6 + i] = states[(k + 1) * 6 + i] - x[i];
+                }
+            }
+            let q = DMatrixView::from_slice(&psi[..rows * d], d, rows);
+            let qt = DMatrixView::from_slice_with_strides(&psi[..rows * d], rows, d, d, 1);
+            let yt = DMatrixView::from_slice_with_strides(&dx[..rows * 6], rows, 6, 6, 1);
+            sums.g.gemm(1.0, &q, &qt, 1.0);
+            sums.a.gemm(1.0, &q, &yt, 1.0);
+            sums.n += rows;
+            t += rows;
+        }
+        sums
+    }
+
+    /// Seeded trajectory of `t` transitions with states of mixed scale.
+    fn trajectory(t: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
+        let mut rng = crate::rng::Rng::new(seed);
+        let s = (0..(t + 1) * 6)
+            .map(|k| rng.uniform(-1.0, 1.0) * [10.0, 8.0, 0.5, 2.0, 3.0, 1.0][k % 6])
+            .collect();
+        let a = (0..t * 2).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        (s, a)
+    }
+
+    fn sums_of(states: &[f64], actions: &[f64], threads: usize) -> Sums {
+        let mut s = Sums::zeros(PaperBasis.dim());
+        accumulate_into(
+            &mut s,
+            &PaperBasis,
+            states,
+            actions,
+            actions.len() / 2,
+            threads,
+        );
+        s
+    }
+
+    #[test]
+    fn tiled_sums_equal_the_dense_gemm_reference() {
+        // Lengths hit a partial lane group, a partial block and several chunks.
+        for (t, seed) in [
+            (1, 1),
+            (3, 2),
+            (130, 3),
+            (CHUNK + 77, 4),
+            (3 * CHUNK + 5, 5),
+        ] {
+            let (s, a) = trajectory(t, seed);
+            let r = reference(&PaperBasis, &s, &a);
+            let n = sums_of(&s, &a, 2);
+            assert_eq!(n.n, r.n);
+            let close = |p: f64, q: f64| (p - q).abs() <= 1e-9 * q.abs().max(1e-3);
+            for (p, q) in n.g.iter().zip(r.g.iter()).chain(n.a.iter().zip(r.a.iter())) {
+                assert!(close(*p, *q), "t={t}: {p} vs {q}");
+            }
+            for (p, q) in n.sum_psi.iter().zip(&r.sum_psi) {
+                assert!(close(*p, *q), "t={t}: sum {p} vs {q}");
+            }
+            assert_eq!(n.g, n.g.transpose(), "G is symmetric");
+        }
+    }
+
+    #[test]
+    fn sums_are_bit_identical_for_any_thread_count() {
+        let (s, a) = trajectory(5 * CHUNK + 1000, 9);
+        let one = sums_of(&s, &a, 1);
+        for threads in [2, 3, 8] {
+            let many = sums_of(&s, &a, threads);
+            assert_eq!(one.g, many.g, "{threads} threads");
+            assert_eq!(one.a, many.a, "{threads} threads");
+            assert_eq!(one.sum_psi, many.sum_psi, "{threads} threads");
+        }
+    }
+
+    #[test]
+    fn all_finite_spots_every_non_finite_value() {
+        let mut v = vec![1.5; 11];
+        assert!(all_finite(&v));
+        for k in [0, 5, 10] {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let old = v[k];
+                v[k] = bad;
+                assert!(!all_finite(&v), "index {k}: {bad}");
+                v[k] = old;
+            }
+        }
+    }
 }
