@@ -141,3 +141,77 @@ fn json_round_trip_and_bad_files() {
         matches!(KoopmanModel::from_json(&wrong), Err(SascError::Format(ref s)) if s.contains("unknown basis"))
     );
 }
+
+/// A user-supplied basis (no `eval_columns` override): exercises the generic
+/// accumulation path with a dimension that is not the paper's.
+#[derive(Debug)]
+struct Affine;
+impl sasc_core::koopman::Basis for Affine {
+    fn name(&self) -> &str {
+        "affine"
+    }
+    fn dim(&self) -> usize {
+        9
+    }
+    fn term_names(&self) -> Vec<String> {
+        (0..9).map(|i| format!("t{i}")).collect()
+    }
+    fn eval(&self, x: &[f64; 6], u: &[f64; 2], out: &mut [f64]) {
+        out[0] = 1.0;
+        out[1..7].copy_from_slice(x);
+        out[7..9].copy_from_slice(u);
+    }
+    fn jac_x(&self, _x: &[f64; 6], _u: &[f64; 2], out: &mut [f64]) {
+        out[..54].fill(0.0);
+        for i in 0..6 {
+            out[(1 + i) * 6 + i] = 1.0;
+        }
+    }
+    fn jac_u(&self, _x: &[f64; 6], _u: &[f64; 2], out: &mut [f64]) {
+        out[..18].fill(0.0);
+        out[14] = 1.0;
+        out[17] = 1.0;
+    }
+}
+
+#[test]
+fn long_trajectories_and_custom_bases_fit_exactly() {
+    // 30k transitions: several accumulation chunks, summed on several threads.
+    let long = data(1, 30_000, 11);
+    let mut e = edmd();
+    e.add_trajectory(&long[0].0, &long[0].1).unwrap();
+    let m = e.fit(0.0).unwrap();
+    let x = [10.0, 8.0, 0.3, 0.5, -1.0, 0.2];
+    let u = [0.7, -0.4];
+    let (p, t) = (m.predict(&x, &u), truth(&x, &u));
+    assert!((0..6).all(|i| (p[i] - t[i]).abs() < 1e-9), "{p:?} vs {t:?}");
+
+    // A linear system x' = x + dt (M x + B u + c) is in the span of Affine.
+    let mut s = vec![0.5, 1.0, -0.2, 0.1, 0.3, -0.1];
+    let mut a = Vec::new();
+    let mut r = 0.37_f64;
+    for k in 0..20_000 {
+        r = (r * 3.9 * (1.0 - r)).clamp(1e-6, 1.0 - 1e-6); // chaotic, deterministic
+        let uk = [2.0 * r - 1.0, ((k % 7) as f64 - 3.0) / 3.0];
+        let xk: Vec<f64> = s[s.len() - 6..].to_vec();
+        let next: Vec<f64> = (0..6)
+            .map(|i| {
+                let f = -0.3 * xk[i]
+                    + 0.1 * xk[(i + 1) % 6]
+                    + [1.0, 0.0, 0.5, 0.0, -2.0, 0.3][i] * uk[0]
+                    + 0.2 * uk[1]
+                    + 0.05 * i as f64;
+                xk[i] + DT * f
+            })
+            .collect();
+        s.extend(next);
+        a.extend(uk);
+    }
+    let mut e = Edmd::new(Arc::new(Affine), DT, ModelInput::Engine).unwrap();
+    e.add_trajectory(&s, &a).unwrap();
+    let m = e.fit(0.0).unwrap();
+    let w = m.coefficients();
+    assert!((w[4 * 9 + 7] - DT * -2.0).abs() < 1e-9, "{}", w[4 * 9 + 7]);
+    assert!((w[9 + 3] - DT * 0.1).abs() < 1e-9 && (w[9 + 2] + DT * 0.3).abs() < 1e-9);
+    assert!((w[5 * 9] - DT * 0.25).abs() < 1e-9, "{}", w[5 * 9]);
+}
