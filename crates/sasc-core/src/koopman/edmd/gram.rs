@@ -222,3 +222,23 @@ unsafe fn kernel_avx2(z: &[f64], tiles: &[(usize, usize)], acc: &mut [[f64; LANE
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn portable_kernel_matches_the_dispatched_one() {
+        let lay = Layout::new(25);
+        let z: Vec<f64> = (0..lay.width * BLOCK)
+            .map(|k| ((k * 7919 % 1009) as f64 - 504.0) / 100.0)
+            .collect();
+        let mut fast = vec![[0.0; LANES]; lay.tiles.len() * TILE];
+        let mut slow = fast.clone();
+        kernel(&z, &lay.tiles, &mut fast, BLOCK - LANES);
+        kernel_portable(&z, &lay.tiles, &mut slow, BLOCK - LANES);
+        for (f, s) in fast.iter().flatten().zip(slow.iter().flatten()) {
+            assert!((f - s).abs() <= 1e-12 * s.abs().max(1.0), "{f} vs {s}");
+        }
+    }
+}
