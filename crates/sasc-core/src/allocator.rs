@@ -14,7 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::cost::hull_clearance;
+use crate::cost::{hull_clearance, HULL_EXTENT};
 use crate::error::{Result, SascError};
 use crate::koopman::{KoopmanModel, ModelInput, Workspace};
 use crate::sac::action_to_engine;
@@ -187,6 +187,10 @@ impl UnsafePredicate {
         }
         if let Some(d) = self.obstacle_clearance {
             for c in &ctx.obstacles {
+                // The outline is within HULL_EXTENT of the centre: skip far obstacles.
+                if c.clearance([x[0], x[1]], t) - HULL_EXTENT >= d {
+                    continue;
+                }
                 if hull_clearance([x[0], x[1], x[2]], c, t).0 < d {
                     return Some(Reason::ObstacleNear);
                 }

@@ -75,6 +75,14 @@ pub const BODY_POINTS: [[f64; 2]; 10] = [
     [0.985, -0.71],
 ];
 
+/// Largest distance (m) of a [`BODY_POINTS`] point from the centre of mass:
+/// the outline's clearance is at least the centre's clearance minus this.
+pub const HULL_EXTENT: f64 = 1.2143;
+
+/// Obstacle barrier terms bounded below this value (relative to
+/// `barrier_weight`) are skipped: far obstacles cost nothing to evaluate.
+const NEGLIGIBLE: f64 = 1e-4;
+
 /// Clearance (m) from the lander's outline at pose (x, y, theta) to the
 /// surface of `c` at time offset `t`, and its gradient w.r.t. (x, y, theta).
 #[inline]
@@ -194,6 +202,13 @@ impl SafetyCost {
             let speed = (c.velocity[0] * c.velocity[0] + c.velocity[1] * c.velocity[1]).sqrt();
             let scale = self.obstacle_scale + self.obstacle_speed_scale * speed;
             if self.hull {
+                // Cheap bound first: the outline is within HULL_EXTENT of the centre.
+                let centre = c.center_at(t);
+                let (dxp, dyp) = (p[0] - centre[0], p[1] - centre[1]);
+                let lb = (dxp * dxp + dyp * dyp).sqrt() - c.radius - HULL_EXTENT;
+                if lb > 0.0 && (scale / lb).powi(self.order) < NEGLIGIBLE {
+                    continue;
+                }
                 let (d, g) = hull_clearance([x[0], x[1], x[2]], c, t);
                 let (v, dv) = self.barrier(d, scale);
                 l += v;

@@ -73,6 +73,70 @@ const STAB_TILT: f64 = 0.3;
 /// acceleration = K_ATT (spin* - omega) (the simulated operators' gains).
 const STAB_K_SPIN: f64 = 2.0;
 const STAB_K_ATT: f64 = 4.0;
+/// Obstacle dodge of the stabilising nominal: obstacles whose closest
+/// approach to the lander at rest comes within `radius + DODGE_BODY +
+/// DODGE_MARGIN` (m) in at most DODGE_LOOK (s) set a wanted velocity
+/// perpendicular to their path, away from it, of the remaining shift over the
+/// time left (at most DODGE_VMAX m/s). Task-free: a hovering lander steps out
+/// of a crossing obstacle's way instead of waiting for the barrier, which a
+/// 1 s horizon feels too late for a 4.5 m/s obstacle.
+const DODGE_LOOK: f64 = 2.5;
+const DODGE_BODY: f64 = 0.8;
+const DODGE_MARGIN: f64 = 0.8;
+const DODGE_VMAX: f64 = 3.0;
+/// Obstacles slower than this (m/s) are left to the barrier.
+const DODGE_MIN_SPEED: f64 = 0.5;
+/// Do not dodge downwards closer than this to the ground (m, centre height).
+const DODGE_GROUND: f64 = 4.0;
+/// Nor up closer than this to the top edge (m).
+const DODGE_TOP: f64 = 2.0;
+
+/// Wanted velocity (vx, vy) that takes the lander at `x` out of the path of
+/// the most imminent obstacle of `ctx` (zero if none threatens).
+pub fn dodge_velocity(x: &State, ctx: &SafetyContext) -> [f64; 2] {
+    let mut best: Option<(f64, [f64; 2])> = None;
+    for c in &ctx.obstacles {
+        let w = [-c.velocity[0], -c.velocity[1]];
+        let ww = w[0] * w[0] + w[1] * w[1];
+        if ww < DODGE_MIN_SPEED * DODGE_MIN_SPEED {
+            continue;
+        }
+        let p = [x[0] - c.center[0], x[1] - c.center[1]];
+        let tca = -(p[0] * w[0] + p[1] * w[1]) / ww;
+        if !(0.0..=DODGE_LOOK).contains(&tca) {
+            continue;
+        }
+        let speed = ww.sqrt();
+        let mut n = [-w[1] / speed, w[0] / speed];
+        let mut off = p[0] * n[0] + p[1] * n[1];
+        let need = c.radius + DODGE_BODY + DODGE_MARGIN;
+        if off.abs() >= need {
+            continue;
+        }
+        // Away from the path; upwards when (nearly) on it.
+        if off < 0.0 || (off.abs() < 0.2 && n[1] < 0.0) {
+            n = [-n[0], -n[1]];
+            off = -off;
+        }
+        // Not down towards the ground, nor up into the top edge: take the
+        // other side of the path then (a longer shift).
+        let end_y = |n: &[f64; 2], off: f64| x[1] + n[1] * (need - off);
+        let too_low =
+            |n: &[f64; 2], off: f64| n[1] < -0.3 && end_y(n, off) - ctx.ground_y < DODGE_GROUND;
+        let too_high =
+            |n: &[f64; 2], off: f64| n[1] > 0.3 && ctx.bounds[3] - end_y(n, off) < DODGE_TOP;
+        if too_low(&n, off) || too_high(&n, off) {
+            n = [-n[0], -n[1]];
+            off = -off;
+        }
+        let shift = need - off;
+        let v = (shift / (tca - 0.3).max(0.3)).min(DODGE_VMAX);
+        if best.is_none_or(|(t, _)| tca < t) {
+            best = Some((tca, [n[0] * v, n[1] * v]));
+        }
+    }
+    best.map_or([0.0, 0.0], |(_, v)| v)
+}
 
 impl Nominal {
     /// Parses `"zero"`, `"hover"`, `"operator"` or `"stabilize"`.
@@ -269,6 +333,8 @@ pub struct Sac {
     u1s: Vec<Action>,
     /// Feedback gains of this decision (Stabilize nominal).
     gains: Gains,
+    /// Wanted velocity of this decision (Stabilize nominal, obstacle dodge).
+    dodge: [f64; 2],
 }
 
 impl Sac {
@@ -302,6 +368,7 @@ impl Sac {
                 b_side: 0.0,
                 ax_theta: 0.0,
             },
+            dodge: [0.0; 2],
         })
     }
 
@@ -387,7 +454,7 @@ impl Sac {
     fn stabilize(&self, x: &State) -> Action {
         let g = &self.gains;
         let theta_star = if g.ax_theta.abs() > 1e-6 {
-            (-STAB_KVX * x[3] / g.ax_theta).clamp(-STAB_TILT, STAB_TILT)
+            (-STAB_KVX * (x[3] - self.dodge[0]) / g.ax_theta).clamp(-STAB_TILT, STAB_TILT)
         } else {
             0.0
         };
@@ -398,7 +465,7 @@ impl Sac {
             0.0
         };
         let main = if g.a_main.abs() > 1e-6 {
-            (g.trim[0] - STAB_KVY * x[4] / g.a_main) / x[2].cos().max(0.5)
+            (g.trim[0] - STAB_KVY * (x[4] - self.dodge[1]) / g.a_main) / x[2].cos().max(0.5)
         } else {
             g.trim[0]
         };
@@ -416,10 +483,11 @@ impl Sac {
     }
 
     /// Nominal control in model input space.
-    fn nominal(&mut self, x: &State, u_h: &Action) -> Action {
+    fn nominal(&mut self, x: &State, ctx: &SafetyContext, u_h: &Action) -> Action {
         match self.cfg.nominal {
             Nominal::Stabilize => {
                 self.gains = self.gains(x);
+                self.dodge = dodge_velocity(x, ctx);
                 self.stabilize(x)
             }
             Nominal::Zero => match self.model.input() {
@@ -462,7 +530,7 @@ impl Sac {
         ensure_finite("u_h", u_h)?;
         let dt = self.model.dt();
         let n = self.n;
-        let u1 = self.nominal(x, u_h);
+        let u1 = self.nominal(x, ctx, u_h);
         // 1. Forward simulation of the nominal, with Jacobians and cost.
         self.xs[0] = *x;
         self.prefix[0] = 0.0;
