@@ -1,64 +1,51 @@
 """``sasc il train`` and ``sasc il eval``: the imitation subcommands of ``sasc``.
 
-``sasc il train RUN_DIR [--env ENV] [--epochs N] [--seed S] ...`` trains pi_il on
-the run's successful shared-control demonstrations and writes
-``RUN_DIR/il/policy-<env or all>.pt`` (state_dict), ``.json`` (configuration) and
-``.mlp.json`` (the Rust export). ``sasc il eval RUN_DIR [--episodes N]`` rolls out
-pi_il and pi_il-sc in every environment that has a trained policy and writes
-``RUN_DIR/il/summary.json`` and figures.
+``sasc il train RUN_DIR [--env ENV ...] [--pooled] [--epochs N] [--seed S] ...``
+trains pi_il on the run's successful shared-control demonstrations, one policy per
+environment (the paper's setting, see :mod:`sasc.imitation.pipeline`), and writes
+``RUN_DIR/il/policy-<env>.pt`` (state_dict), ``.json`` (configuration) and
+``.mlp.json`` (the Rust export); ``--pooled`` trains one ``policy-all`` instead.
+``sasc il eval RUN_DIR [--episodes N]`` rolls out pi_il and pi_il-sc in every
+environment that has a trained policy and writes ``RUN_DIR/il/summary.json`` and
+figures.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
-ENVS = ("open", "moving", "passage")
+from sasc.imitation.pipeline import ENVS, policy_stem
 
 
-def policy_stem(run_dir: Path, env: str | None) -> Path:
-    """``RUN_DIR/il/policy-<env or all>`` (no suffix)."""
-    return Path(run_dir) / "il" / f"policy-{env or 'all'}"
+def train_config(args: argparse.Namespace):
+    """The :class:`TrainConfig` of parsed ``il train`` options."""
+    from sasc.imitation.policy import PolicyConfig
+    from sasc.imitation.train import TrainConfig
+
+    return TrainConfig(
+        epochs=args.epochs,
+        seed=args.seed,
+        lr=args.lr,
+        batch_size=args.batch_size,
+        patience=args.patience,
+        val_fraction=args.val_fraction,
+        policy=PolicyConfig(head=args.head),
+    )
 
 
 def _train(args: argparse.Namespace) -> int:
-    from sasc.imitation.dataset import load_demonstrations
-    from sasc.imitation.export import export_mlp
-    from sasc.imitation.policy import PolicyConfig
-    from sasc.imitation.train import TrainConfig, train_policy
+    from sasc.imitation.pipeline import train_run
 
-    envs = [args.env] if args.env else [None]
-    if args.per_env:
-        envs = list(ENVS)
-    for env in envs:
-        demos = load_demonstrations(args.run_dir, env=env, paradigm=args.paradigm, label=args.label)
-        if env is not None and len(demos) == 0 and args.per_env:
-            print(f"il train: no successful {args.paradigm} demonstrations in {env}; skipped")
-            continue
-        config = TrainConfig(
-            epochs=args.epochs,
-            seed=args.seed,
-            lr=args.lr,
-            batch_size=args.batch_size,
-            patience=args.patience,
-            val_fraction=args.val_fraction,
-            policy=PolicyConfig(head=args.head),
-        )
-        print(
-            f"il train: {env or 'all envs'}: {len(demos.trajectories)} demonstrations, "
-            f"{len(demos)} steps, label {args.label}"
-        )
-        res = train_policy(demos, config, progress=not args.quiet)
-        stem = policy_stem(args.run_dir, env)
-        pt, js = res.policy.save(stem)
-        mlp = export_mlp(res.policy, stem.with_suffix(".mlp.json"))
-        acc = res.policy.metadata.get("val_accuracy")
-        print(
-            f"il train: wrote {pt}, {js.name}, {mlp.name}; epochs {len(res.history)}, "
-            f"best {res.policy.metadata['best_epoch']}, validation accuracy "
-            + (json.dumps({k: round(v, 3) for k, v in acc.items()}) if acc else "n/a")
-        )
+    train_run(
+        args.run_dir,
+        envs=args.env,
+        pooled=args.pooled,
+        config=train_config(args),
+        paradigm=args.paradigm,
+        label=args.label,
+        progress=not args.quiet,
+    )
     return 0
 
 
@@ -69,12 +56,38 @@ def _eval(args: argparse.Namespace) -> int:
         args.run_dir,
         episodes=args.episodes,
         seed=args.seed,
-        envs=[args.env] if args.env else None,
+        envs=args.env,
         progress=not args.quiet,
         max_time_s=args.max_time,
+        starts=args.starts,
+        backend=args.backend,
+        pooled=args.pooled,
     )
     print(f"il eval: wrote {out}")
     return 0
+
+
+def add_train_options(p: argparse.ArgumentParser) -> None:
+    """The training hyper-parameter options (shared with ``sasc study run --with-il``)."""
+    from sasc.imitation.train import TrainConfig
+
+    d = TrainConfig()
+    p.add_argument("--epochs", type=int, default=d.epochs, help=f"maximum epochs ({d.epochs})")
+    p.add_argument("--batch-size", type=int, default=d.batch_size, help=f"({d.batch_size})")
+    p.add_argument(
+        "--patience",
+        type=int,
+        default=d.patience,
+        help=f"early-stopping patience in epochs ({d.patience})",
+    )
+    p.add_argument("--lr", type=float, default=d.lr, help=f"RMSprop learning rate ({d.lr})")
+    p.add_argument(
+        "--val-fraction",
+        type=float,
+        default=d.val_fraction,
+        help=f"share of demonstrations held out for early stopping ({d.val_fraction})",
+    )
+    p.add_argument("--head", choices=("factored", "joint"), default="factored")
 
 
 def register(subparsers) -> None:
@@ -85,17 +98,25 @@ def register(subparsers) -> None:
 
     tr = sub.add_parser("train", help="behaviour-clone pi_il from a run's demonstrations")
     tr.add_argument("run_dir", type=Path, help="study run directory")
-    tr.add_argument("--env", choices=ENVS, help="train on one environment (default: all)")
-    tr.add_argument("--per-env", action="store_true", help="one policy per environment")
-    tr.add_argument("--epochs", type=int, default=200, help="maximum epochs (default 200)")
+    tr.add_argument("--env", nargs="+", choices=ENVS, help="environments (default: the run's)")
+    tr.add_argument(
+        "--pooled",
+        action="store_true",
+        help="one policy for all environments (il/policy-all) instead of one each",
+    )
+    tr.add_argument(
+        "--per-env",
+        action="store_true",
+        help="one policy per environment (the default; kept for old scripts)",
+    )
     tr.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
-    tr.add_argument("--lr", type=float, default=1e-3, help="RMSprop learning rate")
-    tr.add_argument("--batch-size", type=int, default=256)
-    tr.add_argument("--patience", type=int, default=15, help="early-stopping patience")
-    tr.add_argument("--val-fraction", type=float, default=0.2)
-    tr.add_argument("--head", choices=("factored", "joint"), default="factored")
-    tr.add_argument("--label", choices=("u_h", "u"), default="u_h",
-                    help="learn the operator's command u_h (default) or the applied u")  # fmt: skip
+    add_train_options(tr)
+    tr.add_argument(
+        "--label",
+        choices=("u_h", "u"),
+        default="u_h",
+        help="learn the operator's command u_h (default) or the applied u",
+    )
     tr.add_argument("--paradigm", choices=("shared", "user"), default="shared")
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
     tr.set_defaults(func=_train)
@@ -103,11 +124,24 @@ def register(subparsers) -> None:
     ev = sub.add_parser("eval", help="roll out pi_il and pi_il-sc; write il/summary.json")
     ev.add_argument("run_dir", type=Path, help="study run directory with trained policies")
     ev.add_argument("--episodes", type=int, default=10, help="episodes per env and policy")
-    ev.add_argument("--env", choices=ENVS, help="evaluate one environment only")
-    ev.add_argument("--seed", type=int, default=0, help="seed of fresh start states")
+    ev.add_argument("--env", nargs="+", choices=ENVS, help="evaluate these environments only")
+    ev.add_argument("--seed", type=int, default=0, help="seed of the fresh start states")
+    ev.add_argument(
+        "--starts",
+        choices=("fresh", "demonstrations"),
+        default="fresh",
+        help="fresh held-out starts (default) or the demonstrations' own",
+    )
+    ev.add_argument(
+        "--backend",
+        choices=("core", "gym"),
+        default="core",
+        help="fly the Rust core as the study does (default) or the gym env",
+    )
+    ev.add_argument("--pooled", action="store_true", help="evaluate il/policy-all in every env")
     ev.add_argument("--max-time", type=float, help="episode time limit in s (default: the run's)")
     ev.add_argument("--quiet", action="store_true")
     ev.set_defaults(func=_eval)
 
 
-__all__ = ["policy_stem", "register"]
+__all__ = ["add_train_options", "policy_stem", "register", "train_config"]

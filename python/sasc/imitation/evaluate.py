@@ -195,6 +195,35 @@ def _run_options(run_dir: Path) -> dict[str, Any]:
     return {**config, **opts}
 
 
+class _CorePilot:
+    """pi_il in the simulated operator's place in the study's core loop.
+
+    :func:`sasc.operators.trial.fly_layout` asks its operator for ``command(state,
+    obstacles, t) -> (main, side)`` each step and feeds the transition to
+    ``skill.learn_raw``; pi_il reads only the state and does not learn.
+    """
+
+    def __init__(self, policy: Any) -> None:
+        self._act = policy.act
+        self.skill = self  # fly_layout calls operator.skill.learn_raw(...)
+
+    def reset(self, scene_info: dict[str, Any]) -> None:
+        """pi_il has no episode state."""
+
+    def command(self, state, obstacles, t) -> tuple[float, float]:
+        a = self._act(state)
+        return float(a[0]), float(a[1])
+
+    def learn_raw(self, *args) -> None:
+        """pi_il does not learn while flying."""
+
+    def end_trial(self, outcome: str | None) -> None:
+        """Nothing to record."""
+
+
+BACKENDS = ("core", "gym")
+
+
 def rollout(
     env_key: str,
     policy: Any,
@@ -203,6 +232,7 @@ def rollout(
     seed: int,
     options: dict[str, Any] | None = None,
     max_time_s: float | None = None,
+    backend: str = "core",
 ) -> Episode:
     """Flies one episode of pi_il (``shared=False``) or pi_il-sc (``shared=True``).
 
@@ -210,19 +240,34 @@ def rollout(
         env_key: ``"open"``, ``"moving"`` or ``"passage"``.
         policy: ``act(state) -> (2,)`` (Rust ``MlpPolicy`` or ``ILPolicy``).
         shared: pass the policy's command through the shared-control allocator.
-        seed: reset seed.
+        seed: reset seed (a Gymnasium reset seed, as the study's trial seeds).
         options: the run's trial options (``env_kwargs``, ``shared_kwargs``, ``max_time_s``).
         max_time_s: time limit; default the run's, else the study default.
+        backend: ``"core"`` (default) flies the Rust lander core with the Rust
+            ``SafetyController``, the loop the study's trials are flown with
+            (:func:`sasc.operators.trial.fly_layout`); ``"gym"`` flies the
+            Gymnasium env (wrapped with ``sasc.control.SharedControl`` for
+            pi_il-sc), the same flight at a few times the per-step cost.
     """
-    from sasc.operators.trial import DEFAULT_MAX_TIME_S, fly, make_env
+    from sasc.operators import trial
 
+    if backend not in BACKENDS:
+        raise InvalidArgumentError(f"backend: expected one of {BACKENDS}, got {backend!r}")
     options = options or {}
-    limit = float(max_time_s or options.get("max_time_s") or DEFAULT_MAX_TIME_S)
-    env = make_env(env_key, "shared" if shared else "user", options)
-    try:
-        outcome, traj = fly(env, ILOperator(policy), int(seed), limit)
-    finally:
-        env.close()
+    limit = float(max_time_s or options.get("max_time_s") or trial.DEFAULT_MAX_TIME_S)
+    if backend == "core":
+        controller = (
+            trial.trial_controller(env_key, options.get("shared_kwargs")) if shared else None
+        )
+        outcome, traj = trial.fly_layout(
+            trial.trial_core(env_key), _CorePilot(policy), int(seed), limit, controller
+        )
+    else:
+        env = trial.make_env(env_key, "shared" if shared else "user", options)
+        try:
+            outcome, traj = trial.fly(env, ILOperator(policy), int(seed), limit)
+        finally:
+            env.close()
     return Episode(
         env=env_key,
         policy="pi_il_sc" if shared else "pi_il",
@@ -232,22 +277,57 @@ def rollout(
     )
 
 
-def start_seeds(demos: Demonstrations, n: int, seed: int) -> tuple[list[int], str]:
-    """Reset seeds: the demonstrations' (cycled), else fresh ones from ``seed``.
+START_SOURCES = ("fresh", "demonstrations")
+
+
+def start_seeds(
+    demos: Demonstrations,
+    n: int,
+    seed: int,
+    source: str = "fresh",
+    exclude: set[int] | None = None,
+) -> list[int]:
+    """Reset seeds of the evaluation episodes.
+
+    Args:
+        demos: the env's demonstrations.
+        n: number of seeds.
+        seed: seeds the fresh draw.
+        source: ``"fresh"`` (default): new draws from the env's start distribution
+            (the study's trial seeds are 63-bit draws, so the start states and the
+            moving obstacles' schedule are held out from training); any seed in
+            ``exclude`` is redrawn. ``"demonstrations"``: the successful
+            demonstrations' own seeds, cycled (the same starts the policy was
+            trained on, selected for success: flattering, but pairs every
+            reproduction with a demonstration of the same start).
+        exclude: seeds not to use (e.g. every trial seed of the run).
 
     Returns:
-        The seeds and where they come from (``"demonstrations"`` or ``"fresh"``).
+        ``n`` seeds.
     """
-    seeds = [t.seed for t in demos.trajectories if t.seed is not None]
-    if seeds:
-        return [seeds[i % len(seeds)] for i in range(n)], "demonstrations"
+    if source not in START_SOURCES:
+        raise InvalidArgumentError(f"starts: expected one of {START_SOURCES}, got {source!r}")
+    if source == "demonstrations":
+        seeds = [t.seed for t in demos.trajectories if t.seed is not None]
+        if not seeds:
+            raise InvalidArgumentError("starts: the demonstrations carry no reset seeds")
+        return [seeds[i % len(seeds)] for i in range(n)]
+    exclude = exclude or set()
     rng = np.random.default_rng(seed)
-    return [int(s) for s in rng.integers(0, 2**31 - 1, n)], "fresh"
+    out: list[int] = []
+    while len(out) < n:
+        s = int(rng.integers(0, 2**63 - 1))
+        if s not in exclude and s not in out:
+            out.append(s)
+    return out
 
 
-def find_policy(run_dir: Path, env_key: str) -> Path | None:
-    """``il/policy-<env>`` if trained, else ``il/policy-all``, else None (stems)."""
-    for name in (f"policy-{env_key}", "policy-all"):
+def find_policy(run_dir: Path, env_key: str, pooled: bool = False) -> Path | None:
+    """``il/policy-<env>`` if trained, else ``il/policy-all``, else None (stems).
+
+    With ``pooled`` only ``il/policy-all`` (the one policy for every env) is used.
+    """
+    for name in ("policy-all",) if pooled else (f"policy-{env_key}", "policy-all"):
         stem = run_dir / "il" / name
         if stem.with_suffix(".mlp.json").exists():
             return stem
@@ -263,47 +343,63 @@ def evaluate_run(
     progress: bool = True,
     figures: bool = True,
     max_time_s: float | None = None,
+    starts: str = "fresh",
+    backend: str = "core",
+    pooled: bool = False,
 ) -> Path:
     """Rolls out pi_il and pi_il-sc in every env with demonstrations and a policy.
 
     Writes ``run_dir/il/summary.json`` (``{"per_env": {env: {"pi_il": {...},
-    "pi_il_sc": {...}}}, "notes": ...}``), ``run_dir/il/episodes-<env>.npz``
-    (the reproduced paths) and, with ``figures``, ``run_dir/il/<env>.png``.
+    "pi_il_sc": {...}}}, "settings": {...}, "policies": {...}, "notes": ...}``),
+    ``run_dir/il/episodes-<env>.npz`` (the reproduced paths) and, with
+    ``figures``, ``run_dir/il/<env>.png``.
 
     Args:
         run_dir: the study run directory (with ``il/policy-*.mlp.json`` from
             ``sasc il train``).
-        episodes: episodes per env and policy.
-        seed: seeds fresh start states when demonstrations carry no seed.
+        episodes: episodes per env and policy (both policies fly the same starts).
+        seed: seeds the fresh start states.
         envs: restrict to these env keys.
         progress: print one line per env and policy.
         figures: write the figures.
         max_time_s: episode time limit (default: the run's, else the study default).
+        starts: ``"fresh"`` (default, held-out starts) or ``"demonstrations"``
+            (see :func:`start_seeds`).
+        backend: ``"core"`` (default) or ``"gym"`` (see :func:`rollout`).
+        pooled: evaluate the pooled ``il/policy-all`` in every env (default: each
+            env's own policy, falling back to ``policy-all``).
 
     Returns:
         The path of ``summary.json``.
     """
+    import time
+
     from sasc.imitation.export import load_mlp
     from sasc.operators.trial import ENV_IDS
+    from sasc.study.storage import load_trials
 
     if episodes < 1:
         raise InvalidArgumentError(f"episodes: expected >= 1, got {episodes}")
+    if starts not in START_SOURCES:
+        raise InvalidArgumentError(f"starts: expected one of {START_SOURCES}, got {starts!r}")
     run_dir = Path(run_dir)
     options = _run_options(run_dir)
+    run_seeds = {int(r["seed"]) for r in load_trials(run_dir) if r.get("seed") is not None}
     per_env: dict[str, Any] = {}
     all_eps: dict[str, list[Episode]] = {}
-    seed_notes = {}
+    policies: dict[str, Any] = {}
     for env_key in envs or list(ENV_IDS):
-        stem = find_policy(run_dir, env_key)
+        stem = find_policy(run_dir, env_key, pooled)
         demos = load_demonstrations(run_dir, env=env_key)
         if stem is None or len(demos.trajectories) == 0:
             continue
         policy = load_mlp(stem.with_suffix(".mlp.json"))
-        seeds, source = start_seeds(demos, episodes, seed)
-        seed_notes[env_key] = {"policy": stem.name, "seeds": source}
+        seeds = start_seeds(demos, episodes, seed, starts, exclude=run_seeds)
+        policies[env_key] = _policy_info(stem, len(demos.trajectories))
         demo_paths = [t.states[:, :2] for t in demos.trajectories]
         per_env[env_key] = {}
         for pol in POLICIES:
+            t0 = time.perf_counter()
             eps = [
                 rollout(
                     env_key,
@@ -312,17 +408,21 @@ def evaluate_run(
                     seed=s,
                     options=options,
                     max_time_s=max_time_s,
+                    backend=backend,
                 )
                 for s in seeds
             ]
+            wall = time.perf_counter() - t0
             all_eps.setdefault(env_key, []).extend(eps)
-            per_env[env_key][pol] = summarise(eps, demo_paths)
+            m = summarise(eps, demo_paths)
+            m["step_us"] = 1e6 * wall / max(1, sum(len(e.traj["u"]) for e in eps))
+            per_env[env_key][pol] = m
             if progress:
-                m = per_env[env_key][pol]
                 print(
                     f"il eval: {env_key:8s} {pol:9s} success {m['success']:.2f} "
-                    f"crash_obstacle {m['crash_obstacle']:.2f} "
-                    f"path deviation {m['path_deviation_m']:.2f} m (n={m['n']})"
+                    f"crash_obstacle {m['crash_obstacle']:.2f} crash_ground "
+                    f"{m['crash_ground']:.2f} path deviation {m['path_deviation_m']:.2f} m "
+                    f"(n={m['n']}, {m['step_us']:.0f} us/step)"
                 )
     if not per_env:
         raise InvalidArgumentError(
@@ -333,16 +433,36 @@ def evaluate_run(
     out_dir.mkdir(exist_ok=True)
     for env_key, eps in all_eps.items():
         _save_episodes(out_dir / f"episodes-{env_key}.npz", eps)
+    if envs is None:  # a full evaluation: no figure of an earlier one may linger
+        for env_key in set(ENV_IDS) - set(per_env):
+            for stale in (out_dir / f"{env_key}.png", out_dir / f"episodes-{env_key}.npz"):
+                stale.unlink(missing_ok=True)
     summary = {
         "per_env": per_env,
+        "settings": {
+            "episodes": episodes,
+            "starts": starts,
+            "seed": seed,
+            "backend": backend,
+            "max_time_s": max_time_s,
+            "pooled": pooled,
+        },
+        "policies": policies,
         "notes": (
             "pi_il: the learnt policy alone; pi_il_sc: its command u_il passed through the "
             "same Sa-MDA allocator as the demonstrations (u_h replaced by u_il). "
-            "Outcome shares over n episodes (timeout = no outcome within the time limit); "
+            "Both fly the same start states "
+            + (
+                "(fresh reset seeds, none of them a trial seed of the run: held-out starts). "
+                if starts == "fresh"
+                else "(the successful demonstrations' own reset seeds, cycled). "
+            )
+            + "Outcome shares over n episodes (timeout = no outcome within the time limit); "
             "min_clearance = mean over episodes of the smallest hull-obstacle clearance (m); "
             "path_deviation_m = mean over episodes of the mean distance from the reproduced "
-            "path to the nearest demonstrated path. Label: operator command u_h. "
-            f"Per env: {json.dumps(seed_notes)}."
+            "path to the nearest demonstrated path; step_us = wall time per control step "
+            "(Rust MlpPolicy + lander core (+ SafetyController for pi_il_sc)). "
+            "Label: operator command u_h."
         ),
     }
     path = out_dir / "summary.json"
@@ -353,9 +473,27 @@ def evaluate_run(
         from sasc.imitation.figures import plot_env
 
         for env_key, eps in all_eps.items():
-            plot_env(out_dir / f"{env_key}.png", env_key, load_demonstrations(run_dir, env=env_key),
-                     eps)  # fmt: skip
+            user = load_demonstrations(run_dir, env=env_key, paradigm="user", outcome=None)
+            plot_env(
+                out_dir / f"{env_key}.png",
+                env_key,
+                load_demonstrations(run_dir, env=env_key),
+                eps,
+                user_demos=user if env_key == "passage" else None,
+            )
     return path
+
+
+def _policy_info(stem: Path, n_demos: int) -> dict[str, Any]:
+    """What the summary says about the policy an env was evaluated with."""
+    info: dict[str, Any] = {"policy": stem.name, "n_demonstrations": n_demos}
+    js = stem.with_suffix(".json")
+    if js.exists():
+        meta = json.loads(js.read_text()).get("training", {})
+        for k in ("envs", "best_epoch", "epochs_run", "n_train_steps", "val_accuracy"):
+            if k in meta:
+                info[k] = meta[k]
+    return info
 
 
 def _json_default(v):
@@ -386,5 +524,7 @@ __all__ = [
     "path_deviation",
     "rollout",
     "start_seeds",
+    "BACKENDS",
+    "START_SOURCES",
     "summarise",
 ]

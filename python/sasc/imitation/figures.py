@@ -1,11 +1,12 @@
-"""Figures of the imitation results in the style of the paper's Figs. 6 and 7.
+"""Figures of the imitation results in the style of the paper's Figs. 6 and 7 (Env 2, 3).
 
 Paths in the x-y plane: demonstrations under shared control (pi_sa-sc, blue),
 the learnt policy alone (pi_il, purple) and under shared control (pi_il-sc,
-pink), with the obstacles in black: static ones as circles, moving ones as the
-track of their centres over time. For the moving-obstacle env a second panel
-shows horizontal position over time (lander and obstacles), where the timing of
-the avoidance is visible.
+pink), user-only trials (pi_h, yellow; the paper shows them for Env 3), with the
+obstacles in black: static ones as circles, moving ones as the track of their
+centres. For the moving-obstacle env two more panels show the horizontal and
+vertical positions over time (lander and obstacles), where the timing of the
+avoidance is visible.
 """
 
 from __future__ import annotations
@@ -45,56 +46,78 @@ def _obstacles(ax, obstacles: np.ndarray, moving: bool) -> None:
         ax.add_patch(plt.Circle((cx, cy), r, color="black", alpha=0.85))
 
 
-def plot_env(path: str | Path, env_key: str, demos: Demonstrations, episodes: list) -> Path:
+def plot_env(
+    path: str | Path,
+    env_key: str,
+    demos: Demonstrations,
+    episodes: list,
+    user_demos: Demonstrations | None = None,
+) -> Path:
     """Writes the figure of one environment.
 
     Args:
         path: PNG destination.
         env_key: ``"open"``, ``"moving"`` or ``"passage"``.
-        demos: the demonstrations the policy was learnt from.
+        demos: the demonstrations the policy was learnt from (pi_sa-sc, blue).
         episodes: :class:`~sasc.imitation.evaluate.Episode` list (pi_il and pi_il_sc).
+        user_demos: user-only trials (pi_h, yellow; the paper shows them for Env 3).
 
     Returns:
         The path written.
     """
     moving = env_key == "moving"
-    fig, axes = plt.subplots(1, 2 if moving else 1, figsize=(12 if moving else 7, 4.5))
+    if moving:
+        fig, axes = plt.subplots(1, 3, figsize=(16, 4.5), gridspec_kw={"width_ratios": [1.4, 1, 1]})
+    else:
+        fig, axes = plt.subplots(1, 1, figsize=(7, 4.5))
     axes = np.atleast_1d(axes)
     ax = axes[0]
     seen: set[str] = set()
 
     def line(a, xs, ys, who, **kw):
-        a.plot(xs, ys, color=COLOURS[who], lw=1.0, alpha=0.8,
+        kw.setdefault("lw", 1.0)
+        a.plot(xs, ys, color=COLOURS[who], alpha=0.8,
                label=None if who in seen else LABELS[who], **kw)  # fmt: skip
         seen.add(who)
 
+    for tr in user_demos.trajectories if user_demos is not None else []:
+        line(ax, tr.states[:, 0], tr.states[:, 1], "pi_h", lw=0.8)
     for tr in demos.trajectories:
         line(ax, tr.states[:, 0], tr.states[:, 1], "pi_sa_sc")
     if demos.trajectories:
         _obstacles(ax, demos.trajectories[0].obstacles, moving)
     for e in episodes:
         s = e.traj["states"]
-        line(ax, s[:, 0], s[:, 1], e.policy, ls="-" if e.policy == "pi_il_sc" else "--")
+        line(ax, s[:, 0], s[:, 1], e.policy, ls="-" if e.policy == "pi_il_sc" else "--", lw=1.4)
         if e.outcome != "success":
             ax.plot(s[-1, 0], s[-1, 1], "x", color=COLOURS[e.policy], ms=6)
+    n = {p: sum(e.policy == p for e in episodes) for p in ("pi_il", "pi_il_sc")}
+    ok = {p: sum(e.policy == p and e.outcome == "success" for e in episodes) for p in n}
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(f"{ENV_TITLES.get(env_key, env_key)}: paths (x = failed episode end)")
+    ax.set_title(
+        f"{ENV_TITLES.get(env_key, env_key)}: paths (x = failed episode end)\n"
+        f"successes: pi_il {ok['pi_il']}/{n['pi_il']}, pi_il-sc {ok['pi_il_sc']}/{n['pi_il_sc']}",
+        fontsize=10,
+    )
     ax.set_aspect("equal", adjustable="datalim")
     ax.legend(loc="best", fontsize=8)
     if moving:
-        ax2 = axes[1]
-        seen.clear()
-        for tr in demos.trajectories:
-            line(ax2, tr.t, tr.states[:, 0], "pi_sa_sc")
-            for k in range(tr.obstacles.shape[1]):
-                ax2.plot(tr.t, tr.obstacles[:, k, 0], ".", color="black", ms=1, alpha=0.3)
-        for e in episodes:
-            line(ax2, e.traj["t"], e.traj["states"][:, 0], e.policy)
-        ax2.set_xlabel("t (s)")
-        ax2.set_ylabel("x (m)")
-        ax2.set_title("horizontal position over time (black: obstacle centres)")
-        ax2.legend(loc="best", fontsize=8)
+        # The paper's Env 2 figure shows the obstacles' horizontal and vertical
+        # positions over time: the avoidance is a matter of timing.
+        for ax2, dim, name in ((axes[1], 0, "x"), (axes[2], 1, "y")):
+            seen.clear()
+            for tr in demos.trajectories:
+                line(ax2, tr.t, tr.states[:, dim], "pi_sa_sc")
+                for k in range(tr.obstacles.shape[1]):
+                    ax2.plot(tr.t, tr.obstacles[:, k, dim], ".", color="black", ms=1, alpha=0.3)
+            for e in episodes:
+                line(ax2, e.traj["t"], e.traj["states"][:, dim], e.policy, lw=1.4,
+                     ls="-" if e.policy == "pi_il_sc" else "--")  # fmt: skip
+            ax2.set_xlabel("t (s)")
+            ax2.set_ylabel(f"{name} (m)")
+            ax2.set_title(f"{name} over time (black: obstacle centres)", fontsize=10)
+        axes[1].legend(loc="best", fontsize=8)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=120)

@@ -40,6 +40,8 @@ class TrainConfig:
         patience: epochs without validation improvement before stopping.
         min_delta: an improvement must lower the validation loss by this much.
         policy: the network architecture.
+        threads: torch intra-op threads while training (1: the network is too
+            small to gain from more; the previous setting is restored).
     """
 
     epochs: int = 200
@@ -50,6 +52,7 @@ class TrainConfig:
     patience: int = 15
     min_delta: float = 1e-4
     policy: PolicyConfig = field(default_factory=PolicyConfig)
+    threads: int = 1
 
     def __post_init__(self) -> None:
         if self.epochs < 1:
@@ -60,6 +63,8 @@ class TrainConfig:
             raise InvalidArgumentError(f"lr: expected a positive number, got {self.lr}")
         if not 0.0 <= self.val_fraction < 1.0:
             raise InvalidArgumentError(f"val_fraction: expected in [0, 1), got {self.val_fraction}")
+        if self.threads < 1:
+            raise InvalidArgumentError(f"threads: expected >= 1, got {self.threads}")
         if self.patience < 1:
             raise InvalidArgumentError(f"patience: expected >= 1, got {self.patience}")
 
@@ -132,13 +137,22 @@ def accuracy(policy: ILPolicy, states: np.ndarray, actions: np.ndarray) -> dict[
 
 
 @contextlib.contextmanager
-def _deterministic():
+def _deterministic(threads: int):
+    """Deterministic kernels and ``threads`` intra-op threads, restored afterwards.
+
+    The network is tiny (a few thousand weights): a minibatch step is far too small
+    to split over threads, and on a loaded machine torch's extra threads spin
+    (measured on 2 shared cores: 16 s/epoch with 2 threads vs 0.9 s with 1).
+    """
     was = torch.are_deterministic_algorithms_enabled()
+    was_threads = torch.get_num_threads()
     torch.use_deterministic_algorithms(True)
+    torch.set_num_threads(threads)
     try:
         yield
     finally:
         torch.use_deterministic_algorithms(was)
+        torch.set_num_threads(was_threads)
 
 
 def _check(demos: Demonstrations) -> None:
@@ -186,7 +200,7 @@ def train_policy(
     std = xs_tr.std(axis=0)
     std = np.where(std > 1e-6, std, 1.0)  # a constant feature is left unscaled
 
-    with _deterministic():
+    with _deterministic(config.threads):
         torch.manual_seed(config.seed)
         gen = torch.Generator().manual_seed(config.seed)
         net = BCNet(pcfg, mean, std)
