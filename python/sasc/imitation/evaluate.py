@@ -116,45 +116,91 @@ def allocator_violations(traj: dict[str, np.ndarray], atol: float = 1e-9) -> int
     return int(bad.sum())
 
 
-def _point_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
-    """Distance from every point ``(m, 2)`` to a polyline ``(n, 2)``."""
+#: Spacing (m) at which demonstrated paths are resampled for :class:`PathIndex`.
+PATH_SPACING_M = 0.05
+
+
+def _resample(line: np.ndarray, spacing: float) -> np.ndarray:
+    """The polyline's vertices plus points every ``spacing`` m along each segment."""
     if len(line) == 1:
-        return np.hypot(*(points - line[0]).T)
-    a, b = line[:-1], line[1:]
-    ab = b - a
-    len2 = np.maximum(np.sum(ab * ab, axis=1), 1e-12)
-    ap = points[:, None, :] - a[None, :, :]
-    t = np.clip(np.sum(ap * ab[None], axis=2) / len2[None], 0.0, 1.0)
-    closest = a[None] + t[..., None] * ab[None]
-    return np.min(np.hypot(*(points[:, None, :] - closest).transpose(2, 0, 1)), axis=1)
+        return line
+    seg = np.diff(line, axis=0)
+    n = np.maximum(1, np.ceil(np.hypot(*seg.T) / spacing).astype(int))
+    first = np.repeat(np.cumsum(n) - n, n)  # index of each sample's segment start
+    t = (np.arange(int(n.sum())) - first) / np.repeat(n, n)
+    start = np.repeat(line[:-1], n, axis=0)
+    return np.vstack([start + t[:, None] * np.repeat(seg, n, axis=0), line[-1:]])
 
 
-def path_deviation(path: np.ndarray, demos: list[np.ndarray], max_points: int = 400) -> float:
+class PathIndex:
+    """Demonstrated paths prepared for fast distance queries.
+
+    Each polyline is resampled every ``spacing`` m and put in a k-d tree; the
+    distance from a point to the nearest sample exceeds its distance to the
+    polyline by at most ``spacing / 2`` (2.5 cm by default), and is never less.
+    The exact point-to-segment computation costs ~65 ms per demonstration and
+    episode on 1000-step paths; the trees answer in well under a millisecond.
+
+    Args:
+        demos: demonstrated positions, each ``(T_i, 2)``.
+        spacing: resampling step in metres.
+    """
+
+    def __init__(self, demos: list[np.ndarray], spacing: float = PATH_SPACING_M) -> None:
+        from scipy.spatial import cKDTree
+
+        if not spacing > 0:
+            raise InvalidArgumentError(f"spacing: expected > 0, got {spacing}")
+        self.spacing = float(spacing)
+        self.trees = []
+        for i, d in enumerate(demos):
+            d = np.asarray(d, dtype=float)
+            if d.ndim != 2 or d.shape[1] != 2 or len(d) == 0 or not np.all(np.isfinite(d)):
+                raise InvalidArgumentError(
+                    f"demos[{i}]: expected finite positions of shape (T, 2), got {d.shape}"
+                )
+            self.trees.append(cKDTree(_resample(d, self.spacing)))
+
+    def __len__(self) -> int:
+        return len(self.trees)
+
+    def deviation(self, path: np.ndarray, max_points: int = 400) -> float:
+        """See :func:`path_deviation`."""
+        path = np.asarray(path, dtype=float)
+        if path.ndim != 2 or path.shape[1] != 2 or len(path) == 0:
+            raise InvalidArgumentError(f"path: expected shape (T, 2) with T >= 1, got {path.shape}")
+        if not self.trees:
+            return math.nan
+        idx = np.unique(np.linspace(0, len(path) - 1, min(len(path), max_points)).astype(int))
+        pts = path[idx]
+        return float(min(np.mean(tree.query(pts)[0]) for tree in self.trees))
+
+
+def path_deviation(
+    path: np.ndarray, demos: list[np.ndarray] | PathIndex, max_points: int = 400
+) -> float:
     """Mean distance (m) from a reproduced path to the nearest demonstrated path.
 
     For each demonstration, the mean over the reproduction's points of the
     distance to that demonstration's polyline; the smallest such mean (the
-    nearest demonstration) is returned.
+    nearest demonstration) is returned. Distances are computed on the
+    demonstrations resampled every :data:`PATH_SPACING_M` (see :class:`PathIndex`:
+    at most 2.5 cm above the exact polyline distance).
 
     Args:
         path: reproduced positions ``(T, 2)`` (x, y).
-        demos: demonstrated positions, each ``(T_i, 2)``.
+        demos: demonstrated positions, each ``(T_i, 2)``, or a :class:`PathIndex`
+            of them (build it once when scoring many paths).
         max_points: the reproduction is subsampled evenly to at most this many points.
 
     Returns:
         The deviation in metres (NaN if there are no demonstrations).
     """
-    path = np.asarray(path, dtype=float)
-    if path.ndim != 2 or path.shape[1] != 2 or len(path) == 0:
-        raise InvalidArgumentError(f"path: expected shape (T, 2) with T >= 1, got {path.shape}")
-    if not demos:
-        return math.nan
-    idx = np.unique(np.linspace(0, len(path) - 1, min(len(path), max_points)).astype(int))
-    pts = path[idx]
-    return float(min(np.mean(_point_to_polyline(pts, np.asarray(d, float))) for d in demos))
+    index = demos if isinstance(demos, PathIndex) else PathIndex(list(demos))
+    return index.deviation(path, max_points)
 
 
-def summarise(episodes: list[Episode], demo_paths: list[np.ndarray]) -> dict[str, Any]:
+def summarise(episodes: list[Episode], demo_paths: list[np.ndarray] | PathIndex) -> dict[str, Any]:
     """The summary metrics of one env and policy.
 
     Returns:
@@ -172,7 +218,8 @@ def summarise(episodes: list[Episode], demo_paths: list[np.ndarray]) -> dict[str
     finite = [c for c in clear if math.isfinite(c)]
     out["min_clearance"] = float(np.mean(finite)) if finite else None
     out["min_clearance_worst"] = float(np.min(finite)) if finite else None
-    devs = [path_deviation(e.traj["states"][:, :2], demo_paths) for e in episodes]
+    index = demo_paths if isinstance(demo_paths, PathIndex) else PathIndex(list(demo_paths))
+    devs = [index.deviation(e.traj["states"][:, :2]) for e in episodes]
     out["path_deviation_m"] = float(np.mean(devs)) if devs else math.nan
     if episodes and episodes[0].policy == "pi_il_sc":
         out["allocator_violations"] = int(sum(allocator_violations(e.traj) for e in episodes))
@@ -396,7 +443,7 @@ def evaluate_run(
         policy = load_mlp(stem.with_suffix(".mlp.json"))
         seeds = start_seeds(demos, episodes, seed, starts, exclude=run_seeds)
         policies[env_key] = _policy_info(stem, len(demos.trajectories))
-        demo_paths = [t.states[:, :2] for t in demos.trajectories]
+        demo_paths = PathIndex([t.states[:, :2] for t in demos.trajectories])
         per_env[env_key] = {}
         for pol in POLICIES:
             t0 = time.perf_counter()
@@ -522,6 +569,7 @@ __all__ = [
     "evaluate_run",
     "find_policy",
     "path_deviation",
+    "PathIndex",
     "rollout",
     "start_seeds",
     "BACKENDS",

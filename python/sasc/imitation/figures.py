@@ -46,12 +46,20 @@ def _obstacles(ax, obstacles: np.ndarray, moving: bool) -> None:
         ax.add_patch(plt.Circle((cx, cy), r, color="black", alpha=0.85))
 
 
+def _sample(items: list, n: int) -> list:
+    """At most ``n`` items, evenly spaced (deterministic)."""
+    if len(items) <= n:
+        return list(items)
+    return [items[i] for i in np.linspace(0, len(items) - 1, n).astype(int)]
+
+
 def plot_env(
     path: str | Path,
     env_key: str,
     demos: Demonstrations,
     episodes: list,
     user_demos: Demonstrations | None = None,
+    max_demos: int = 40,
 ) -> Path:
     """Writes the figure of one environment.
 
@@ -61,6 +69,9 @@ def plot_env(
         demos: the demonstrations the policy was learnt from (pi_sa-sc, blue).
         episodes: :class:`~sasc.imitation.evaluate.Episode` list (pi_il and pi_il_sc).
         user_demos: user-only trials (pi_h, yellow; the paper shows them for Env 3).
+        max_demos: at most this many demonstrations of each kind are drawn (a
+            fixed, evenly spaced selection in file order), so that the
+            reproductions stay visible; the title gives the totals.
 
     Returns:
         The path written.
@@ -80,9 +91,11 @@ def plot_env(
                label=None if who in seen else LABELS[who], **kw)  # fmt: skip
         seen.add(who)
 
-    for tr in user_demos.trajectories if user_demos is not None else []:
+    users = _sample(user_demos.trajectories if user_demos is not None else [], max_demos)
+    shown = _sample(demos.trajectories, max_demos)
+    for tr in users:
         line(ax, tr.states[:, 0], tr.states[:, 1], "pi_h", lw=0.8)
-    for tr in demos.trajectories:
+    for tr in shown:
         line(ax, tr.states[:, 0], tr.states[:, 1], "pi_sa_sc")
     if demos.trajectories:
         _obstacles(ax, demos.trajectories[0].obstacles, moving)
@@ -95,8 +108,9 @@ def plot_env(
     ok = {p: sum(e.policy == p and e.outcome == "success" for e in episodes) for p in n}
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
+    drawn = f"{len(shown)} of {len(demos.trajectories)} demonstrations drawn"
     ax.set_title(
-        f"{ENV_TITLES.get(env_key, env_key)}: paths (x = failed episode end)\n"
+        f"{ENV_TITLES.get(env_key, env_key)}: paths (x = failed episode end; {drawn})\n"
         f"successes: pi_il {ok['pi_il']}/{n['pi_il']}, pi_il-sc {ok['pi_il_sc']}/{n['pi_il_sc']}",
         fontsize=10,
     )
@@ -107,7 +121,7 @@ def plot_env(
         # positions over time: the avoidance is a matter of timing.
         for ax2, dim, name in ((axes[1], 0, "x"), (axes[2], 1, "y")):
             seen.clear()
-            for tr in demos.trajectories:
+            for tr in shown:
                 line(ax2, tr.t, tr.states[:, dim], "pi_sa_sc")
                 for k in range(tr.obstacles.shape[1]):
                     ax2.plot(tr.t, tr.obstacles[:, k, dim], ".", color="black", ms=1, alpha=0.3)
