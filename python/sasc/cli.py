@@ -1,6 +1,8 @@
 """The ``sasc`` command line.
 
-``sasc study run --out DIR`` runs (or resumes) the study and writes its report;
+``sasc study run --out DIR`` runs (or resumes) the study and writes its report
+(``--with-il``: then trains and evaluates pi_il on its demonstrations first, so the
+report has the imitation section);
 ``sasc study report DIR`` rebuilds the report from stored results.
 
 Other parts of sasc add subcommands through a ``register(subparsers)`` function in
@@ -82,6 +84,10 @@ def _cmd_study_run(args) -> int:
         f"{result.n_run} trials run, {result.n_skipped} already stored, "
         f"{result.n_total} in the protocol."
     )
+    if getattr(args, "with_il", False):
+        from sasc.imitation.cli import run_il_step  # noqa: PLC0415
+
+        run_il_step(result.run_dir, args)
     print(f"report: {write_report(result.run_dir)}")
     return 0
 
@@ -128,6 +134,12 @@ def _add_study(subparsers) -> None:
         help="option for the trial function (VALUE parsed as JSON if it can be); repeatable",
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    try:  # the imitation options exist only where sasc.imitation (torch) is installed
+        from sasc.imitation.cli import add_study_il_options  # noqa: PLC0415
+    except ImportError:
+        pass
+    else:
+        add_study_il_options(run)
     run.set_defaults(func=_cmd_study_run)
     report = sub.add_parser("report", help="rebuild the report of a run directory")
     report.add_argument("run_dir", help="run directory")

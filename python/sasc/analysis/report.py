@@ -183,8 +183,21 @@ def _section_modes(data: dict, envs) -> str:
 
 # --- Imitation learning hook -------------------------------------------------------------
 # The IL room writes run_dir/il/summary.json as
-#   {"per_env": {env: {"pi_il": {metric: value}, "pi_il_sc": {metric: value}}}}
-# plus any PNGs in run_dir/il/. The report includes them verbatim when present.
+#   {"per_env": {env: {"pi_il": {metric: value}, "pi_il_sc": {metric: value}}},
+#    "settings": {...}, "policies": {env: {...}}, "notes": "..."}
+# plus one PNG per env in run_dir/il/ (``sasc il eval``; ``sasc study run --with-il``).
+IL_POLICIES = {"pi_il": "pi_il (alone)", "pi_il_sc": "pi_il-sc (shared control)"}
+IL_SHARES = ("success", "crash_ground", "crash_obstacle", "out_of_bounds", "timeout")
+IL_PAPER = (
+    "Paper (Section 5.4, Figs. 6-7): all shown pi_il-sc reproductions (10 per env, Envs 2 "
+    "and 3) avoid every obstacle; pi_il alone fails to avoid the obstacles of Env 3."
+)
+
+
+def _m(v, unit: str = " m") -> str:
+    return NA if v is None or (isinstance(v, float) and v != v) else f"{v:.2f}{unit}"
+
+
 def _section_il(run_dir: Path, report_dir: Path) -> str:
     il_dir = run_dir / "il"
     summary = il_dir / "summary.json"
@@ -192,29 +205,66 @@ def _section_il(run_dir: Path, report_dir: Path) -> str:
         return ""
     data = json.loads(summary.read_text())
     per_env = data.get("per_env", {})
-    metrics = sorted({m for v in per_env.values() for pol in v.values() for m in pol})
     rows = []
     for env, pols in per_env.items():
-        for pol in ("pi_il", "pi_il_sc"):
-            vals = pols.get(pol, {})
-            rows.append([ENV_NAMES.get(env, env), pol] + [_fmt_il(vals.get(m)) for m in metrics])
-    text = "## Imitation learning\n\n"
-    text += (
-        "From `il/summary.json` (pi_il: learned policy alone; pi_il_sc: with shared control).\n\n"
-    )
-    text += _table(["Environment", "Policy", *metrics], rows) + "\n"
-    for png in sorted(il_dir.glob("*.png")):
-        rel = Path("..") / "il" / png.name
-        text += f"\n![{png.stem}]({rel.as_posix()})\n"
+        for pol, name in IL_POLICIES.items():
+            v = pols.get(pol)
+            if v is None:
+                continue
+            shares = [_pct(v.get(k)) for k in IL_SHARES]
+            sc = pol == "pi_il_sc"
+            rows.append(
+                [ENV_NAMES.get(env, env), name, str(v.get("n", NA)), *shares]
+                + [_m(v.get("min_clearance")), _m(v.get("min_clearance_worst"))]
+                + [_m(v.get("path_deviation_m"))]
+                + [_pct(v.get("frac_blocked")) if sc else "-"]
+                + [_pct(v.get("frac_replaced")) if sc else "-"]
+                + [str(v.get("allocator_violations", NA)) if sc else "-"]
+            )
+    header = ["Environment", "Policy", "n", "Success", "Crash (ground)", "Crash (obstacle)",
+              "Out of bounds", "Timeout", "Min clearance (mean)", "Min clearance (worst)",
+              "Path deviation", "Blocked", "Replaced", "Allocator violations"]  # fmt: skip
+    text = "## Imitation learning (paper Section 5.4, Figs. 6-7)\n\n"
+    settings = data.get("settings", {})
+    if settings:
+        text += (
+            f"pi_il behaviour-cloned from the successful shared-control demonstrations "
+            f"(label u_h), one policy per environment unless pooled; "
+            f"{settings.get('episodes', '?')} episodes per environment and policy from "
+            f"{settings.get('starts', '?')} start states, flown on the "
+            f"{settings.get('backend', '?')} loop. Min clearance: hull to obstacle surface "
+            "(n/a without obstacles); path deviation: mean distance to the nearest "
+            "demonstrated path.\n\n"
+        )
+    text += _table(header, rows) + "\n\n" + IL_PAPER + "\n"
+    pols = data.get("policies", {})
+    if pols:
+        prow = []
+        for env, p in pols.items():
+            acc = p.get("val_accuracy") or {}
+            prow.append(
+                [
+                    ENV_NAMES.get(env, env),
+                    f"`{p.get('policy', '?')}`",
+                    str(p.get("n_demonstrations", NA)),
+                    str(p.get("n_train_steps", NA)),
+                    f"{p.get('best_epoch', NA)} / {p.get('epochs_run', NA)}",
+                    _pct(acc.get("main")),
+                    _pct(acc.get("side")),
+                ]
+            )
+        text += "\n" + _table(
+            ["Environment", "Policy file", "Demonstrations", "Training steps",
+             "Best / run epochs", "Val. acc. main", "Val. acc. side"], prow)  # fmt: skip
+        text += "\n"
+    if data.get("notes"):
+        text += f"\n<details><summary>Notes</summary>\n\n{data['notes']}\n\n</details>\n"
+    for env in per_env:
+        png = il_dir / f"{env}.png"
+        if png.exists():
+            rel = Path("..") / "il" / png.name
+            text += f"\n### {ENV_NAMES.get(env, env)}\n\n![imitation {env}]({rel.as_posix()})\n"
     return text
-
-
-def _fmt_il(v) -> str:
-    if v is None:
-        return NA
-    if isinstance(v, float):
-        return f"{v:.3g}"
-    return str(v)
 
 
 def write_report(run_dir: str | Path) -> Path:

@@ -17,21 +17,31 @@ from pathlib import Path
 
 from sasc.imitation.pipeline import ENVS, policy_stem
 
+#: Hyper-parameter options of ``il train`` (and ``study run --with-il``, prefixed
+#: ``--il-``): option dest -> TrainConfig field. Unset options keep TrainConfig's
+#: defaults (argparse defaults are None so that building the parser needs no torch).
+TRAIN_OPTIONS = {
+    "epochs": "epochs",
+    "batch_size": "batch_size",
+    "patience": "patience",
+    "lr": "lr",
+    "val_fraction": "val_fraction",
+}
 
-def train_config(args: argparse.Namespace):
-    """The :class:`TrainConfig` of parsed ``il train`` options."""
+
+def train_config(args: argparse.Namespace, prefix: str = ""):
+    """The :class:`~sasc.imitation.train.TrainConfig` of parsed options."""
     from sasc.imitation.policy import PolicyConfig
     from sasc.imitation.train import TrainConfig
 
-    return TrainConfig(
-        epochs=args.epochs,
-        seed=args.seed,
-        lr=args.lr,
-        batch_size=args.batch_size,
-        patience=args.patience,
-        val_fraction=args.val_fraction,
-        policy=PolicyConfig(head=args.head),
-    )
+    given = {
+        field: getattr(args, prefix + dest)
+        for dest, field in TRAIN_OPTIONS.items()
+        if getattr(args, prefix + dest, None) is not None
+    }
+    head = getattr(args, prefix + "head", None) or "factored"
+    seed = getattr(args, prefix + "seed", None)
+    return TrainConfig(**given, seed=0 if seed is None else seed, policy=PolicyConfig(head=head))
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -67,27 +77,51 @@ def _eval(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_train_options(p: argparse.ArgumentParser) -> None:
-    """The training hyper-parameter options (shared with ``sasc study run --with-il``)."""
-    from sasc.imitation.train import TrainConfig
+def add_train_options(p: argparse.ArgumentParser, prefix: str = "") -> None:
+    """The training hyper-parameter options (``prefix`` "il-" for ``study run``)."""
+    o = f"--{prefix}"
+    p.add_argument(f"{o}epochs", type=int, help="maximum epochs (200)")
+    p.add_argument(f"{o}batch-size", type=int, help="minibatch size (1024)")
+    p.add_argument(f"{o}patience", type=int, help="early-stopping patience in epochs (15)")
+    p.add_argument(f"{o}lr", type=float, help="RMSprop learning rate (1e-3)")
+    p.add_argument(f"{o}val-fraction", type=float, help="share of demonstrations held out (0.2)")
+    p.add_argument(f"{o}head", choices=("factored", "joint"), help="output head (factored)")
 
-    d = TrainConfig()
-    p.add_argument("--epochs", type=int, default=d.epochs, help=f"maximum epochs ({d.epochs})")
-    p.add_argument("--batch-size", type=int, default=d.batch_size, help=f"({d.batch_size})")
-    p.add_argument(
-        "--patience",
-        type=int,
-        default=d.patience,
-        help=f"early-stopping patience in epochs ({d.patience})",
+
+def add_study_il_options(run: argparse.ArgumentParser) -> None:
+    """``sasc study run --with-il [--il-epochs N] [--il-episodes N] ...``."""
+    g = run.add_argument_group(
+        "imitation learning (--with-il)",
+        "after the study: train pi_il per environment on its successful shared-control "
+        "demonstrations, evaluate pi_il and pi_il-sc, and include them in the report",
     )
-    p.add_argument("--lr", type=float, default=d.lr, help=f"RMSprop learning rate ({d.lr})")
-    p.add_argument(
-        "--val-fraction",
-        type=float,
-        default=d.val_fraction,
-        help=f"share of demonstrations held out for early stopping ({d.val_fraction})",
-    )
-    p.add_argument("--head", choices=("factored", "joint"), default="factored")
+    g.add_argument("--with-il", action="store_true", help="train + evaluate pi_il after the study")
+    g.add_argument("--il-episodes", type=int, default=10, help="evaluation episodes per env (10)")
+    g.add_argument("--il-seed", type=int, default=0, help="training and evaluation seed (0)")
+    add_train_options(g, prefix="il-")
+
+
+def run_il_step(run_dir: Path, args: argparse.Namespace) -> Path | None:
+    """The ``--with-il`` step of ``sasc study run``: :func:`~sasc.imitation.pipeline.run_il`.
+
+    Returns:
+        ``il/summary.json``, or None when the run has no successful shared-control
+        demonstration to learn from (the report then has no imitation section).
+    """
+    from sasc.errors import InvalidArgumentError
+    from sasc.imitation.pipeline import run_il
+
+    try:
+        return run_il(
+            run_dir,
+            config=train_config(args, prefix="il_"),
+            episodes=args.il_episodes,
+            seed=args.il_seed,
+            progress=not getattr(args, "no_progress", False),
+        )
+    except InvalidArgumentError as e:
+        print(f"il: skipped: {e}")
+        return None
 
 
 def register(subparsers) -> None:
@@ -144,4 +178,12 @@ def register(subparsers) -> None:
     ev.set_defaults(func=_eval)
 
 
-__all__ = ["add_train_options", "policy_stem", "register", "train_config"]
+__all__ = [
+    "TRAIN_OPTIONS",
+    "add_study_il_options",
+    "add_train_options",
+    "policy_stem",
+    "register",
+    "run_il_step",
+    "train_config",
+]

@@ -19,8 +19,10 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from sasc.imitation.train import TrainConfig
+if TYPE_CHECKING:  # torch is imported only when training
+    from sasc.imitation.train import TrainConfig
 
 ENVS = ("open", "moving", "passage")
 POLICY_SUFFIXES = (".pt", ".json", ".mlp.json")
@@ -106,7 +108,7 @@ def train_run(
     from sasc.errors import InvalidArgumentError
     from sasc.imitation.dataset import load_demonstrations
     from sasc.imitation.export import export_mlp
-    from sasc.imitation.train import train_policy
+    from sasc.imitation.train import TrainConfig, train_policy
 
     run_dir = Path(run_dir)
     config = config or TrainConfig()

@@ -45,7 +45,7 @@ class TrainConfig:
     """
 
     epochs: int = 200
-    batch_size: int = 256
+    batch_size: int = 1024
     lr: float = 1e-3
     seed: int = 0
     val_fraction: float = 0.2
