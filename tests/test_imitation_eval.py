@@ -120,6 +120,11 @@ def test_cli_train_writes_policy_files(tmp_path):
 
     run = write_run(tmp_path / "run", trials=3, steps=50)
     assert main(["il", "train", str(run), "--epochs", "3", "--seed", "1", "--quiet"]) == 0
+    # one policy per environment by default: the run only has "open" demonstrations
+    assert (run / "il" / "policy-open.mlp.json").exists()
+    assert not (run / "il" / "policy-moving.json").exists()
+    args = ["il", "train", str(run), "--pooled", "--epochs", "3", "--seed", "1", "--quiet"]
+    assert main(args) == 0
     stem = run / "il" / "policy-all"
     pol = ILPolicy.load(stem)
     rust = load_mlp(stem.with_suffix(".mlp.json"))
