@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 from sasc.imitation.evaluate import (
+    PATH_SPACING_M,
     Episode,
     allocator_violations,
     path_deviation,
@@ -21,11 +22,13 @@ def test_path_deviation_is_distance_to_nearest_demo():
     demo_low = np.stack([x, np.zeros_like(x)], 1)
     demo_high = np.stack([x, np.full_like(x, 5.0)], 1)
     rep = np.stack([x, np.full_like(x, 1.0)], 1)
-    assert path_deviation(rep, [demo_low, demo_high]) == pytest.approx(1.0)
-    assert path_deviation(demo_high, [demo_low, demo_high]) == pytest.approx(0.0)
+    # distances are to the demos resampled every PATH_SPACING_M: within half a spacing
+    tol = PATH_SPACING_M / 2
+    assert path_deviation(rep, [demo_low, demo_high]) == pytest.approx(1.0, abs=tol)
+    assert path_deviation(demo_high, [demo_low, demo_high]) == pytest.approx(0.0, abs=1e-12)
     # distance is to the polyline, not to its vertices
     coarse = np.array([[0.0, 0.0], [10.0, 0.0]])
-    assert path_deviation(rep, [coarse]) == pytest.approx(1.0)
+    assert path_deviation(rep, [coarse]) == pytest.approx(1.0, abs=tol)
     assert math.isnan(path_deviation(rep, []))
     with pytest.raises(ValueError, match="path"):
         path_deviation(np.zeros((3, 3)), [demo_low])

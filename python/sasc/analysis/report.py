@@ -186,7 +186,7 @@ def _section_modes(data: dict, envs) -> str:
 #   {"per_env": {env: {"pi_il": {metric: value}, "pi_il_sc": {metric: value}}},
 #    "settings": {...}, "policies": {env: {...}}, "notes": "..."}
 # plus one PNG per env in run_dir/il/ (``sasc il eval``; ``sasc study run --with-il``).
-IL_POLICIES = {"pi_il": "pi_il (alone)", "pi_il_sc": "pi_il-sc (shared control)"}
+IL_POLICIES = {"pi_il": "pi_il (alone)", "pi_il_sc": "pi_il_sc (under shared control)"}
 IL_SHARES = ("success", "crash_ground", "crash_obstacle", "out_of_bounds", "timeout")
 IL_PAPER = (
     "Paper (Section 5.4, Figs. 6-7): all shown pi_il-sc reproductions (10 per env, Envs 2 "
