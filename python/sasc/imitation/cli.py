@@ -1,64 +1,61 @@
 """``sasc il train`` and ``sasc il eval``: the imitation subcommands of ``sasc``.
 
-``sasc il train RUN_DIR [--env ENV] [--epochs N] [--seed S] ...`` trains pi_il on
-the run's successful shared-control demonstrations and writes
-``RUN_DIR/il/policy-<env or all>.pt`` (state_dict), ``.json`` (configuration) and
-``.mlp.json`` (the Rust export). ``sasc il eval RUN_DIR [--episodes N]`` rolls out
-pi_il and pi_il-sc in every environment that has a trained policy and writes
-``RUN_DIR/il/summary.json`` and figures.
+``sasc il train RUN_DIR [--env ENV ...] [--pooled] [--epochs N] [--seed S] ...``
+trains pi_il on the run's successful shared-control demonstrations, one policy per
+environment (the paper's setting, see :mod:`sasc.imitation.pipeline`), and writes
+``RUN_DIR/il/policy-<env>.pt`` (state_dict), ``.json`` (configuration) and
+``.mlp.json`` (the Rust export); ``--pooled`` trains one ``policy-all`` instead.
+``sasc il eval RUN_DIR [--episodes N]`` rolls out pi_il and pi_il-sc in every
+environment that has a trained policy and writes ``RUN_DIR/il/summary.json`` and
+figures.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
-ENVS = ("open", "moving", "passage")
+from sasc.imitation.pipeline import ENVS, policy_stem
+
+#: Hyper-parameter options of ``il train`` (and ``study run --with-il``, prefixed
+#: ``--il-``): option dest -> TrainConfig field. Unset options keep TrainConfig's
+#: defaults (argparse defaults are None so that building the parser needs no torch).
+TRAIN_OPTIONS = {
+    "epochs": "epochs",
+    "batch_size": "batch_size",
+    "patience": "patience",
+    "lr": "lr",
+    "val_fraction": "val_fraction",
+}
 
 
-def policy_stem(run_dir: Path, env: str | None) -> Path:
-    """``RUN_DIR/il/policy-<env or all>`` (no suffix)."""
-    return Path(run_dir) / "il" / f"policy-{env or 'all'}"
+def train_config(args: argparse.Namespace, prefix: str = ""):
+    """The :class:`~sasc.imitation.train.TrainConfig` of parsed options."""
+    from sasc.imitation.policy import PolicyConfig
+    from sasc.imitation.train import TrainConfig
+
+    given = {
+        field: getattr(args, prefix + dest)
+        for dest, field in TRAIN_OPTIONS.items()
+        if getattr(args, prefix + dest, None) is not None
+    }
+    head = getattr(args, prefix + "head", None) or "factored"
+    seed = getattr(args, prefix + "seed", None)
+    return TrainConfig(**given, seed=0 if seed is None else seed, policy=PolicyConfig(head=head))
 
 
 def _train(args: argparse.Namespace) -> int:
-    from sasc.imitation.dataset import load_demonstrations
-    from sasc.imitation.export import export_mlp
-    from sasc.imitation.policy import PolicyConfig
-    from sasc.imitation.train import TrainConfig, train_policy
+    from sasc.imitation.pipeline import train_run
 
-    envs = [args.env] if args.env else [None]
-    if args.per_env:
-        envs = list(ENVS)
-    for env in envs:
-        demos = load_demonstrations(args.run_dir, env=env, paradigm=args.paradigm, label=args.label)
-        if env is not None and len(demos) == 0 and args.per_env:
-            print(f"il train: no successful {args.paradigm} demonstrations in {env}; skipped")
-            continue
-        config = TrainConfig(
-            epochs=args.epochs,
-            seed=args.seed,
-            lr=args.lr,
-            batch_size=args.batch_size,
-            patience=args.patience,
-            val_fraction=args.val_fraction,
-            policy=PolicyConfig(head=args.head),
-        )
-        print(
-            f"il train: {env or 'all envs'}: {len(demos.trajectories)} demonstrations, "
-            f"{len(demos)} steps, label {args.label}"
-        )
-        res = train_policy(demos, config, progress=not args.quiet)
-        stem = policy_stem(args.run_dir, env)
-        pt, js = res.policy.save(stem)
-        mlp = export_mlp(res.policy, stem.with_suffix(".mlp.json"))
-        acc = res.policy.metadata.get("val_accuracy")
-        print(
-            f"il train: wrote {pt}, {js.name}, {mlp.name}; epochs {len(res.history)}, "
-            f"best {res.policy.metadata['best_epoch']}, validation accuracy "
-            + (json.dumps({k: round(v, 3) for k, v in acc.items()}) if acc else "n/a")
-        )
+    train_run(
+        args.run_dir,
+        envs=args.env,
+        pooled=args.pooled,
+        config=train_config(args),
+        paradigm=args.paradigm,
+        label=args.label,
+        progress=not args.quiet,
+    )
     return 0
 
 
@@ -69,12 +66,62 @@ def _eval(args: argparse.Namespace) -> int:
         args.run_dir,
         episodes=args.episodes,
         seed=args.seed,
-        envs=[args.env] if args.env else None,
+        envs=args.env,
         progress=not args.quiet,
         max_time_s=args.max_time,
+        starts=args.starts,
+        backend=args.backend,
+        pooled=args.pooled,
     )
     print(f"il eval: wrote {out}")
     return 0
+
+
+def add_train_options(p: argparse.ArgumentParser, prefix: str = "") -> None:
+    """The training hyper-parameter options (``prefix`` "il-" for ``study run``)."""
+    o = f"--{prefix}"
+    p.add_argument(f"{o}epochs", type=int, help="maximum epochs (200)")
+    p.add_argument(f"{o}batch-size", type=int, help="minibatch size (1024)")
+    p.add_argument(f"{o}patience", type=int, help="early-stopping patience in epochs (15)")
+    p.add_argument(f"{o}lr", type=float, help="RMSprop learning rate (1e-3)")
+    p.add_argument(f"{o}val-fraction", type=float, help="share of demonstrations held out (0.2)")
+    p.add_argument(f"{o}head", choices=("factored", "joint"), help="output head (factored)")
+
+
+def add_study_il_options(run: argparse.ArgumentParser) -> None:
+    """``sasc study run --with-il [--il-epochs N] [--il-episodes N] ...``."""
+    g = run.add_argument_group(
+        "imitation learning (--with-il)",
+        "after the study: train pi_il per environment on its successful shared-control "
+        "demonstrations, evaluate pi_il and pi_il-sc, and include them in the report",
+    )
+    g.add_argument("--with-il", action="store_true", help="train + evaluate pi_il after the study")
+    g.add_argument("--il-episodes", type=int, default=10, help="evaluation episodes per env (10)")
+    g.add_argument("--il-seed", type=int, default=0, help="training and evaluation seed (0)")
+    add_train_options(g, prefix="il-")
+
+
+def run_il_step(run_dir: Path, args: argparse.Namespace) -> Path | None:
+    """The ``--with-il`` step of ``sasc study run``: :func:`~sasc.imitation.pipeline.run_il`.
+
+    Returns:
+        ``il/summary.json``, or None when the run has no successful shared-control
+        demonstration to learn from (the report then has no imitation section).
+    """
+    from sasc.errors import InvalidArgumentError
+    from sasc.imitation.pipeline import run_il
+
+    try:
+        return run_il(
+            run_dir,
+            config=train_config(args, prefix="il_"),
+            episodes=args.il_episodes,
+            seed=args.il_seed,
+            progress=not getattr(args, "no_progress", False),
+        )
+    except InvalidArgumentError as e:
+        print(f"il: skipped: {e}")
+        return None
 
 
 def register(subparsers) -> None:
@@ -85,17 +132,25 @@ def register(subparsers) -> None:
 
     tr = sub.add_parser("train", help="behaviour-clone pi_il from a run's demonstrations")
     tr.add_argument("run_dir", type=Path, help="study run directory")
-    tr.add_argument("--env", choices=ENVS, help="train on one environment (default: all)")
-    tr.add_argument("--per-env", action="store_true", help="one policy per environment")
-    tr.add_argument("--epochs", type=int, default=200, help="maximum epochs (default 200)")
+    tr.add_argument("--env", nargs="+", choices=ENVS, help="environments (default: the run's)")
+    tr.add_argument(
+        "--pooled",
+        action="store_true",
+        help="one policy for all environments (il/policy-all) instead of one each",
+    )
+    tr.add_argument(
+        "--per-env",
+        action="store_true",
+        help="one policy per environment (the default; kept for old scripts)",
+    )
     tr.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
-    tr.add_argument("--lr", type=float, default=1e-3, help="RMSprop learning rate")
-    tr.add_argument("--batch-size", type=int, default=256)
-    tr.add_argument("--patience", type=int, default=15, help="early-stopping patience")
-    tr.add_argument("--val-fraction", type=float, default=0.2)
-    tr.add_argument("--head", choices=("factored", "joint"), default="factored")
-    tr.add_argument("--label", choices=("u_h", "u"), default="u_h",
-                    help="learn the operator's command u_h (default) or the applied u")  # fmt: skip
+    add_train_options(tr)
+    tr.add_argument(
+        "--label",
+        choices=("u_h", "u"),
+        default="u_h",
+        help="learn the operator's command u_h (default) or the applied u",
+    )
     tr.add_argument("--paradigm", choices=("shared", "user"), default="shared")
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
     tr.set_defaults(func=_train)
@@ -103,11 +158,32 @@ def register(subparsers) -> None:
     ev = sub.add_parser("eval", help="roll out pi_il and pi_il-sc; write il/summary.json")
     ev.add_argument("run_dir", type=Path, help="study run directory with trained policies")
     ev.add_argument("--episodes", type=int, default=10, help="episodes per env and policy")
-    ev.add_argument("--env", choices=ENVS, help="evaluate one environment only")
-    ev.add_argument("--seed", type=int, default=0, help="seed of fresh start states")
+    ev.add_argument("--env", nargs="+", choices=ENVS, help="evaluate these environments only")
+    ev.add_argument("--seed", type=int, default=0, help="seed of the fresh start states")
+    ev.add_argument(
+        "--starts",
+        choices=("fresh", "demonstrations"),
+        default="fresh",
+        help="fresh held-out starts (default) or the demonstrations' own",
+    )
+    ev.add_argument(
+        "--backend",
+        choices=("core", "gym"),
+        default="core",
+        help="fly the Rust core as the study does (default) or the gym env",
+    )
+    ev.add_argument("--pooled", action="store_true", help="evaluate il/policy-all in every env")
     ev.add_argument("--max-time", type=float, help="episode time limit in s (default: the run's)")
     ev.add_argument("--quiet", action="store_true")
     ev.set_defaults(func=_eval)
 
 
-__all__ = ["policy_stem", "register"]
+__all__ = [
+    "TRAIN_OPTIONS",
+    "add_study_il_options",
+    "add_train_options",
+    "policy_stem",
+    "register",
+    "run_il_step",
+    "train_config",
+]
