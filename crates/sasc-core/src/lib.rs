@@ -18,6 +18,7 @@ pub mod lander;
 pub mod layout;
 pub mod mlp;
 pub mod rng;
+pub mod rollout;
 pub mod sac;
 pub mod scene;
 pub mod shared;
