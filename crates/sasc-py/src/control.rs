@@ -146,6 +146,13 @@ pub struct PySafetyController {
     model: PyKoopmanModel,
 }
 
+impl PySafetyController {
+    /// The core controller, for the fused stepping of `LanderCore.step_record`.
+    pub(crate) fn inner_mut(&mut self) -> &mut SharedController {
+        &mut self.inner
+    }
+}
+
 #[pymethods]
 impl PySafetyController {
     #[new]

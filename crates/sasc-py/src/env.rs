@@ -8,8 +8,10 @@ use pyo3::types::{PyDict, PyTuple};
 use sasc_core::batch::{BatchEnv, BatchStep};
 use sasc_core::env::{EnvConfig, LanderEnv};
 use sasc_core::layout::Layout;
+use sasc_core::rollout::Recorder;
 use sasc_core::{Circle, SascError};
 
+use crate::control::PySafetyController;
 use crate::error::IntoPyResult;
 
 fn shape_str(shape: &[usize]) -> String {
@@ -78,6 +80,7 @@ fn circles_array<'py>(py: Python<'py>, cs: &[Circle]) -> Bound<'py, PyArray2<f64
 #[pyclass(module = "sasc._sasc")]
 pub struct LanderCore {
     env: LanderEnv,
+    rec: Recorder,
 }
 
 #[pymethods]
@@ -89,6 +92,7 @@ impl LanderCore {
         let cfg = EnvConfig::from_json(config_json).py()?;
         Ok(LanderCore {
             env: LanderEnv::new(layout, cfg).py()?,
+            rec: Recorder::new(),
         })
     }
 
@@ -155,6 +159,86 @@ impl LanderCore {
             nearest,
         )
             .into_pyobject(py)
+    }
+
+    /// record_start(max_steps: int): start recording the episode at the current
+    /// (just reset) instant; at most `max_steps` steps of `step_record` follow.
+    fn record_start(&mut self, max_steps: usize) -> PyResult<()> {
+        self.rec.start(&self.env, max_steps).py()
+    }
+
+    /// step_record(main: float, side: float, controller: SafetyController | None = None)
+    /// -> (state: tuple of 6 floats, time, outcome: str | None, airborne: bool,
+    /// u_main, u_side)
+    ///
+    /// One recorded step (the study's fused loop): with a controller it decides
+    /// on the state and safety context before the step (as `decide` with
+    /// `safety_context()` would) and the env applies its `u`; without one the
+    /// env applies (main, side). `u_*` is the applied action. Raises
+    /// `StateError` when not started or after `max_steps` steps.
+    #[pyo3(signature = (main, side, controller = None))]
+    fn step_record(
+        &mut self,
+        main: f64,
+        side: f64,
+        controller: Option<PyRefMut<'_, PySafetyController>>,
+    ) -> PyResult<((f64, f64, f64, f64, f64, f64), f64, Option<&'static str>, bool, f64, f64)>
+    {
+        let mut controller = controller;
+        let ctrl = controller.as_mut().map(|c| c.inner_mut());
+        let r = self.rec.step(&mut self.env, ctrl, [main, side]).py()?;
+        let s = r.state;
+        Ok((
+            (s[0], s[1], s[2], s[3], s[4], s[5]),
+            r.time,
+            r.outcome.map(|o| o.as_str()),
+            r.airborne,
+            r.u[0],
+            r.u[1],
+        ))
+    }
+
+    /// Obstacles now in the world as a list of (cx, cy, r, vx, vy) tuples.
+    fn obstacle_list(&self) -> Vec<(f64, f64, f64, f64, f64)> {
+        self.env
+            .obstacles()
+            .iter()
+            .map(|c| {
+                (
+                    c.center[0],
+                    c.center[1],
+                    c.radius,
+                    c.velocity[0],
+                    c.velocity[1],
+                )
+            })
+            .collect()
+    }
+
+    /// record_finish() -> dict of arrays: t (T+1,), states (T+1, 6), u_h, u_a,
+    /// u (T, 2), mode (T,) int8, obstacles (T+1, K, 5) NaN-padded, clearance (T+1,).
+    fn record_finish<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let r = &self.rec;
+        let n = r.n_steps();
+        let d = PyDict::new(py);
+        let rows = |v: &[f64], m: usize, c: usize| {
+            Array2::from_shape_vec((m, c), v.to_vec())
+                .expect("recorder shapes")
+                .into_pyarray(py)
+        };
+        d.set_item("t", PyArray1::from_slice(py, r.t()))?;
+        d.set_item("states", rows(r.states(), n + 1, 6))?;
+        d.set_item("u_h", rows(r.u_h(), n, 2))?;
+        d.set_item("u_a", rows(r.u_a(), n, 2))?;
+        d.set_item("u", rows(r.u(), n, 2))?;
+        d.set_item("mode", PyArray1::from_slice(py, r.mode()))?;
+        let (k, obs) = r.padded_obstacles();
+        d.set_item(
+            "obstacles",
+            PyArray1::from_vec(py, obs).reshape([n + 1, k, 5])?,
+        )?;
+        d.set_item("clearance", PyArray1::from_slice(py, r.clearance()))?;
+        Ok(d)
     }
 
     /// Current state (6,).
