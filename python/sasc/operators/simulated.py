@@ -229,6 +229,10 @@ class SimulatedOperator:
         self._step += 1
         return self._cmd
 
+    def next_decides(self) -> bool:
+        """Whether the next :meth:`command` call makes a correction (reads the scene)."""
+        return self._step % self._tick == 0
+
     def observe(self, transition: Transition) -> None:
         """Learn from one flown step."""
         self.skill.learn(transition)

@@ -181,6 +181,60 @@ def fly_layout(
 ) -> tuple[str | None, dict[str, np.ndarray]]:
     """Fly one episode on a Rust lander core, optionally under shared control.
 
+    One crossing into Rust per step: ``core.step_record`` decides (shared
+    paradigm), steps and records the trajectory in Rust; ``core.record_finish``
+    hands the arrays back. Bit-identical to :func:`fly_layout_reference`.
+
+    Args:
+        core: A ``sasc._sasc.LanderCore`` (reused across trials; reset here).
+        operator: The simulated participant.
+        seed: Episode seed (the same flight as ``LanderEnv.reset(seed=seed)``).
+        max_time_s: Time limit (s).
+        controller: A ``sasc._sasc.SafetyController`` for the shared paradigm, None
+            for user-only. Each step it decides on the state and scene before the
+            step, exactly as ``sasc.control.SharedControl`` does.
+
+    Returns:
+        ``(outcome, trajectory)``: outcome is None when the time ran out; trajectory
+        holds ``t, states, u_h, u_a, u, mode, obstacles`` plus ``clearance`` (T+1,),
+        the env's per-step hull-to-obstacle clearance (inf without obstacles).
+    """
+    import json
+
+    max_steps = _max_steps(max_time_s)
+    layout = json.loads(core.layout_json)
+    st = core.reset(core_seed(seed))
+    operator.reset(_scene_info(core, layout, core.obstacles()))
+    core.record_start(max_steps)
+    command, learn = operator.command, operator.skill.learn_raw
+    decides, step, scene = operator.next_decides, core.step_record, core.obstacle_list
+    s = tuple(st.tolist())
+    t = 0.0
+    outcome = None
+    for _ in range(max_steps):
+        # The obstacles are only read on the operator's control ticks.
+        m, sd = command(s, scene() if decides() else None, t)
+        s1, t, outcome, airborne, a0, a1 = step(m, sd, controller)
+        learn(s, a0, a1, s1, DT, airborne)
+        s = s1
+        if outcome is not None:
+            break
+    operator.end_trial(outcome)
+    return outcome, core.record_finish()
+
+
+def fly_layout_reference(
+    core: Any,
+    operator: SimulatedOperator,
+    seed: int,
+    max_time_s: float,
+    controller: Any | None = None,
+) -> tuple[str | None, dict[str, np.ndarray]]:
+    """:func:`fly_layout` as two crossings per step (``decide``, then ``step``).
+
+    The loop the study used before the fused ``LanderCore.step_record``; kept as the
+    reference the fused loop is tested (bit for bit) and benchmarked against.
+
     Args:
         core: A ``sasc._sasc.LanderCore`` (reused across trials; reset here).
         operator: The simulated participant.
@@ -419,6 +473,7 @@ __all__ = [
     "core_seed",
     "fly",
     "fly_layout",
+    "fly_layout_reference",
     "make_env",
     "participant_params",
     "run_trial",
