@@ -24,6 +24,7 @@ from sasc.study.protocol import ENVS, Protocol, TrialSpec, build_protocol
 from sasc.study.storage import (
     RECORD_COLUMNS,
     StorageError,
+    encode_trajectory,
     init_run,
     load_config,
     load_operator_state,
@@ -127,14 +128,24 @@ def resolve_trial_fn(name: str):
 
 
 def _run_one(trial_fn, spec: TrialSpec, state, config: dict):
-    """Worker-side task: one trial. Top level so it pickles."""
+    """Worker-side task: one trial. Top level so it pickles.
+
+    The trajectory is validated and encoded to ``.npz`` bytes here, in the worker,
+    so the parent (which stores every trial) only writes bytes.
+    """
     out = trial_fn(spec, state, config)
     if not (isinstance(out, tuple) and len(out) == 3):
         raise TrialFunctionError(
             f"trial {spec.trial_id}: the trial function must return (record, trajectory, "
             f"new_operator_state), got {type(out).__name__}"
         )
-    return out
+    record, traj, new_state = out
+    _row(spec, record)  # a bad record is the first thing to report
+    try:
+        encoded = encode_trajectory(traj)
+    except ValueError as e:
+        raise TrialFunctionError(f"trial {spec.trial_id}: bad result: {e}") from e
+    return record, encoded, new_state
 
 
 def _row(spec: TrialSpec, record) -> dict:

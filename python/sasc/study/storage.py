@@ -7,10 +7,15 @@ Layout of one run directory::
     trajectories/<trial_id>.npz  t, states, u_h, u_a, u, mode, obstacles
     operators/<pNN>.json         operator learning state after its last stored trial
 
-Crash safety: every file is written to a temp file in the same directory, fsynced
-and moved into place with ``os.replace``. A trial row is appended to ``trials.csv``
-with one ``write`` call followed by ``fsync``; a torn last line (no newline) is
-ignored by readers and cut off by :func:`repair_run`. A trial is *done* only once its
+Crash safety: every file is written to a temp file in the same directory and moved
+into place with ``os.replace``, so a killed process never leaves a torn file. A trial
+row is appended to ``trials.csv`` with one ``write`` call followed by ``fsync``; a
+torn last line (no newline) is ignored by readers and cut off by :func:`repair_run`.
+The config and rewritten ``trials.csv`` are also fsynced (file and directory). The
+per-trial trajectory and operator files are not fsynced themselves (five fsyncs per
+trial were most of the study's bookkeeping): the one fsync per trial is the row's,
+which on a journaling filesystem (ext4 ``data=ordered``, XFS) also commits the
+renames before it; a kill loses at most the trials in flight. A trial is *done* only once its
 row is in ``trials.csv`` and its trajectory file exists. Per trial the order of
 writes is trajectory, operator state, row. Because the operator file is written
 before the row, it keeps the state after the newest trial *and* the state before it
@@ -91,26 +96,31 @@ class StorageError(SascError, RuntimeError):
 # ----------------------------------------------------------------------------- atomic writes
 
 
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temp file in the same dir, fsync, replace).
+def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, durable: bool = True) -> None:
+    """Write ``data`` to ``path`` atomically (temp file in the same dir, replace).
 
     Args:
         path: destination file.
         data: the file's full content.
+        durable: fsync the file before and its directory after the rename (default);
+            ``False`` keeps only the atomicity (a killed process leaves the old file
+            or the new one), for files a later fsync in the same sequence covers.
     """
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
+            if durable:
+                f.flush()
+                os.fsync(f.fileno())
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
-    _fsync_dir(path.parent)
+    if durable:
+        _fsync_dir(path.parent)
 
 
 def _fsync_dir(directory: Path) -> None:
@@ -127,17 +137,52 @@ def _fsync_dir(directory: Path) -> None:
         os.close(fd)
 
 
-def atomic_write_json(path: str | os.PathLike, obj) -> None:
-    """Write ``obj`` as pretty JSON to ``path`` atomically."""
+def atomic_write_json(path: str | os.PathLike, obj, *, durable: bool = True) -> None:
+    """Write ``obj`` as pretty JSON to ``path`` atomically (see :func:`atomic_write_bytes`)."""
     text = json.dumps(obj, indent=2, sort_keys=True, allow_nan=True) + "\n"
-    atomic_write_bytes(path, text.encode())
+    atomic_write_bytes(path, text.encode(), durable=durable)
+
+
+def encode_npz(arrays: dict[str, np.ndarray]) -> bytes:
+    """The bytes of a compressed ``.npz`` file holding ``arrays`` (``np.savez_compressed``).
+
+    Separate from writing so that a worker process can encode and the parent only
+    writes (the study runner does this).
+    """
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    return buf.getvalue()
 
 
 def atomic_save_npz(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> None:
     """Save arrays to an ``.npz`` file atomically (compressed)."""
-    buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
-    atomic_write_bytes(path, buf.getvalue())
+    atomic_write_bytes(path, encode_npz(arrays))
+
+
+class EncodedTrajectory:
+    """A validated trajectory already encoded as ``.npz`` bytes (see :func:`encode_trajectory`).
+
+    :func:`store_trial` accepts it in place of the arrays and writes the bytes as they
+    are. Attributes: ``data`` (bytes), ``n_steps`` (T).
+    """
+
+    __slots__ = ("data", "n_steps")
+
+    def __init__(self, data: bytes, n_steps: int) -> None:
+        self.data = data
+        self.n_steps = n_steps
+
+
+def encode_trajectory(traj: dict) -> EncodedTrajectory:
+    """Validate a trajectory (:func:`validate_trajectory`) and encode its ``.npz`` bytes.
+
+    The file written from it is byte-identical to :func:`save_trajectory`'s.
+
+    Raises:
+        InvalidArgumentError: as :func:`validate_trajectory`.
+    """
+    arrays = validate_trajectory(traj)
+    return EncodedTrajectory(encode_npz(arrays), int(arrays["mode"].shape[0]))
 
 
 # ----------------------------------------------------------------------------- config
@@ -471,9 +516,18 @@ def operator_path(run_dir: str | os.PathLike, participant: int) -> Path:
 
 
 def save_operator_state(
-    run_dir: str | os.PathLike, participant: int, position: int, trial_id: str, state
+    run_dir: str | os.PathLike,
+    participant: int,
+    position: int,
+    trial_id: str,
+    state,
+    *,
+    durable: bool = True,
 ) -> None:
-    """Store the operator state after the trial at ``position`` (keeps the one before too)."""
+    """Store the operator state after the trial at ``position`` (keeps the one before too).
+
+    ``durable=False`` skips the fsyncs (see :func:`atomic_write_bytes`).
+    """
     path = operator_path(run_dir, participant)
     previous = None
     if path.exists():
@@ -493,7 +547,7 @@ def save_operator_state(
         "state": state,
         "previous": previous,
     }
-    atomic_write_json(path, payload)
+    atomic_write_json(path, payload, durable=durable)
 
 
 def load_operator_state(
@@ -605,13 +659,16 @@ def trial_metrics(traj: dict, outcome: str, clearance=None) -> dict:
     }
 
 
-def store_trial(run_dir: str | os.PathLike, row: dict, traj: dict, operator_state) -> None:
+def store_trial(run_dir: str | os.PathLike, row: dict, traj, operator_state) -> None:
     """Store one finished trial: trajectory, then operator state, then the row.
+
+    The trajectory and operator files are replaced atomically without their own
+    fsync; the row's append is fsynced (one fsync per trial, see the module notes).
 
     Args:
         run_dir: the run directory.
         row: the full ``trials.csv`` row (spec columns + record columns).
-        traj: the trajectory arrays.
+        traj: the trajectory arrays, or an :class:`EncodedTrajectory`.
         operator_state: JSON-able operator learning state after this trial.
     """
     format_row(row)  # validate before touching any file
@@ -621,9 +678,16 @@ def store_trial(run_dir: str | os.PathLike, row: dict, traj: dict, operator_stat
         raise InvalidArgumentError(
             f"operator state of {row['trial_id']} is not JSON-able: {e}"
         ) from e
-    save_trajectory(run_dir, row["trial_id"], traj)
+    if not isinstance(traj, EncodedTrajectory):
+        traj = encode_trajectory(traj)
+    atomic_write_bytes(trajectory_path(run_dir, row["trial_id"]), traj.data, durable=False)
     save_operator_state(
-        run_dir, row["participant"], row["position"], row["trial_id"], operator_state
+        run_dir,
+        row["participant"],
+        row["position"],
+        row["trial_id"],
+        operator_state,
+        durable=False,
     )
     append_row(run_dir, row)
 
@@ -631,6 +695,7 @@ def store_trial(run_dir: str | os.PathLike, row: dict, traj: dict, operator_stat
 __all__ = [
     "CONFIG_FILE",
     "ConfigMismatchError",
+    "EncodedTrajectory",
     "RECORD_COLUMNS",
     "SPEC_COLUMNS",
     "StorageError",
@@ -640,6 +705,8 @@ __all__ = [
     "atomic_save_npz",
     "atomic_write_bytes",
     "atomic_write_json",
+    "encode_npz",
+    "encode_trajectory",
     "format_row",
     "init_run",
     "iter_trajectories",
