@@ -160,6 +160,8 @@ class SimulatedOperator:
         self._rng = random.Random(params.seed)
         self._buf: deque[list[float]] = deque(maxlen=self._delay_steps + 1)
         self._tick = params.tick_steps
+        self._period = params.tick_steps * DT
+        self._tilt_max = math.radians(params.max_tilt_deg)
         self._step = 0
         self._cmd = (-1.0, 0.0)
         self._lapse_left = 0.0
@@ -262,15 +264,21 @@ class SimulatedOperator:
 
     # ---------------------------------------------------------------- pilot
     def _decide(self, s: list[float], obstacles: Any, t: float) -> tuple[float, float]:
+        # The hot path of the study (once per control tick): locals instead of
+        # attribute lookups and conditionals instead of min/max calls, with every
+        # floating-point operation as in the plain cascade (bit-identical results;
+        # ``x if x > lo else lo`` is ``max(lo, x)`` for every float including NaN).
         p, rng = self.params, self._rng
-        period = p.tick_steps * DT
-        practice = practice_factor(self.skill.flight_time, p.practice_tau_s)
+        skill = self.skill
+        period = self._period
+        practice = math.exp(-skill.flight_time / p.practice_tau_s)
 
         # Lapses: a moment of no input, or a hand frozen on the sticks.
         if self._lapse_left > 0.0:
             self._lapse_left -= period
             return self._cmd if self._lapse_stuck else (-1.0, 0.0)
-        airborne = s[1] - self._ground > 0.8
+        ground = self._ground
+        airborne = s[1] - ground > 0.8
         if airborne and rng.random() < p.lapse_rate * practice * period:
             self._lapse_left = rng.expovariate(1.0 / p.lapse_s)
             self._lapse_stuck = rng.random() < p.stuck_prob
@@ -285,44 +293,57 @@ class SimulatedOperator:
         th += om * lead
         y_ref, slope = self._route.height(x)
         # Impatience: cruise speed, and a sprint that grows towards the finish line.
-        progress = min(1.0, max(0.0, (x - self._x0) / (self._finish - self._x0)))
+        x0, finish = self._x0, self._finish
+        progress = (x - x0) / (finish - x0)
+        progress = progress if progress > 0.0 else 0.0
+        progress = progress if progress < 1.0 else 1.0
         vx_ref = p.cruise_speed * (1.0 + p.sprint * progress * progress)
-        vx_ref *= min(1.0, max(0.0, (y - self._ground - 0.8) / 2.0))
-        if x > self._finish + 2.0:
+        ramp = (y - ground - 0.8) / 2.0
+        ramp = ramp if ramp > 0.0 else 0.0
+        vx_ref *= ramp if ramp < 1.0 else 1.0
+        if x > finish + 2.0:
             vx_ref = 0.0
         # Moving obstacles: climb over, duck under or wait.
         if obstacles is not None and len(obstacles) > self._n_static:
             y_ref, vx_ref = self._dodge_moving(x, y, vx_ref, y_ref, obstacles, t)
 
         vy_ref = _K_Y * (y_ref - y) + slope * vx
-        vy_ref = min(_VY_MAX, max(-_VY_MAX, vy_ref))
+        vy_ref = vy_ref if vy_ref > -_VY_MAX else -_VY_MAX
+        vy_ref = vy_ref if vy_ref < _VY_MAX else _VY_MAX
         ax = _K_V * (vx_ref - vx)
         ay = _K_V * (vy_ref - vy) + GRAVITY
         if ay < 0.5:
             ay = 0.5
-        tilt_max = math.radians(p.max_tilt_deg)
+        tilt_max = self._tilt_max
         th_ref = math.atan2(-ax, ay)
-        th_ref = min(tilt_max, max(-tilt_max, th_ref))
+        th_ref = th_ref if th_ref > -tilt_max else -tilt_max
+        th_ref = th_ref if th_ref < tilt_max else tilt_max
 
-        a_main = self.skill.a_main.value
+        am = skill.a_main
+        a_main = am.num / am.den
         c = math.cos(th)
-        power = math.hypot(ax, ay) / (a_main * max(c, 0.4))
+        power = math.hypot(ax, ay) / (a_main * (0.4 if c < 0.4 else c))
         if c < 0.2:
             power = 0.0  # upside down: thrust would drive it into the ground
         main = 2.0 * power - 1.0 if power > 0.25 else -1.0
 
         over = 1.0 + (p.overgain - 1.0) * practice
         alpha = _K_OM * over * (_K_TH * over * (th_ref - th) - om)
-        side = alpha / self.skill.b_side.value
+        bs = skill.b_side
+        side = alpha / (bs.num / bs.den)
 
-        if p.motor_noise > 0.0:
-            main += rng.gauss(0.0, p.motor_noise)
-            side += rng.gauss(0.0, p.motor_noise)
+        noise = p.motor_noise
+        if noise > 0.0:
+            gauss = rng.gauss
+            main += gauss(0.0, noise)
+            side += gauss(0.0, noise)
         if rng.random() < p.bang_bang:
             main = 1.0 if main > 0.0 else -1.0
             side = (1.0 if side > 0 else -1.0) if abs(side) > 0.3 else 0.0
-        main = min(1.0, max(-1.0, main))
-        side = min(1.0, max(-1.0, side))
+        main = main if main > -1.0 else -1.0
+        main = main if main < 1.0 else 1.0
+        side = side if side > -1.0 else -1.0
+        side = side if side < 1.0 else 1.0
         return (main, side)
 
     def _dodge_moving(
