@@ -291,6 +291,15 @@ def _header() -> str:
     return ",".join(TRIAL_COLUMNS) + "\n"
 
 
+def _column_parsers() -> tuple:
+    return tuple(
+        str if c in _STR_COLUMNS else int if c in _INT_COLUMNS else float for c in TRIAL_COLUMNS
+    )
+
+
+_PARSERS = _column_parsers()  # _parse_value of each column, looked up once
+
+
 def _read_rows(path: Path) -> tuple[list[dict], int]:
     """Complete rows of a trials file, and the byte length of the complete part."""
     if not path.exists():
@@ -304,12 +313,23 @@ def _read_rows(path: Path) -> tuple[list[dict], int]:
     if tuple(header) != TRIAL_COLUMNS:
         raise StorageError(f"{path}: unexpected header {header}; expected {list(TRIAL_COLUMNS)}")
     rows = []
+    ncol, cols, parsers = len(TRIAL_COLUMNS), TRIAL_COLUMNS, _PARSERS
     for n, line in enumerate(lines[1:], start=2):
         fields = line.split(",")
-        if len(fields) != len(TRIAL_COLUMNS):
-            raise StorageError(f"{path}:{n}: {len(fields)} fields, expected {len(TRIAL_COLUMNS)}")
-        rows.append({c: _parse_value(c, f) for c, f in zip(TRIAL_COLUMNS, fields, strict=True)})
+        if len(fields) != ncol:
+            raise StorageError(f"{path}:{n}: {len(fields)} fields, expected {ncol}")
+        values = [f(v) for f, v in zip(parsers, fields, strict=True)]
+        rows.append(dict(zip(cols, values, strict=True)))
     return rows, end
+
+
+def _stored_trajectories(run_dir: Path) -> set[str]:
+    """Trial ids with a trajectory file (one directory listing, not a stat per row)."""
+    try:
+        names = os.listdir(run_dir / TRAJ_DIR)
+    except FileNotFoundError:
+        return set()
+    return {n[:-4] for n in names if n.endswith(".npz") and not n.startswith(".")}
 
 
 def _write_rows(path: Path, rows: list[dict]) -> None:
@@ -344,7 +364,10 @@ def load_trials(run_dir: str | os.PathLike) -> list[dict]:
     """
     run_dir = Path(run_dir)
     rows, _ = _read_rows(run_dir / TRIALS_FILE)
-    return [r for r in rows if trajectory_path(run_dir, r["trial_id"]).exists()]
+    if not rows:
+        return rows
+    stored = _stored_trajectories(run_dir)
+    return [r for r in rows if r["trial_id"] in stored]
 
 
 def repair_run(run_dir: str | os.PathLike) -> list[dict]:
@@ -361,9 +384,10 @@ def repair_run(run_dir: str | os.PathLike) -> list[dict]:
     if not path.exists():
         return []
     rows, end = _read_rows(path)
+    stored = _stored_trajectories(run_dir)
     kept, seen = [], set()
     for r in rows:
-        if r["trial_id"] in seen or not trajectory_path(run_dir, r["trial_id"]).exists():
+        if r["trial_id"] in seen or r["trial_id"] not in stored:
             continue
         seen.add(r["trial_id"])
         kept.append(r)
