@@ -57,6 +57,9 @@ def bench_storage(n: int) -> dict[str, float]:
     record = st.trial_metrics(traj, "success", clearance=clearance)
     state = {"skill": op.get_state()}
     out = {}
+    t0 = time.perf_counter()
+    enc = [st.encode_trajectory(traj) for _ in range(n)]  # in a worker during a study
+    out["encode"] = 1e3 * (time.perf_counter() - t0) / n
     with tempfile.TemporaryDirectory() as tmp:
         for name in ("plain", "fast"):
             run = Path(tmp) / name
@@ -71,8 +74,7 @@ def bench_storage(n: int) -> dict[str, float]:
                     st.save_operator_state(run, 0, i, row["trial_id"], state)
                     st.append_row(run, row)
                 else:
-                    enc = st.encode_trajectory(traj)  # in a worker during a study
-                    st.store_trial(run, row, enc, state)
+                    st.store_trial(run, row, enc[i], state)
             out[name] = 1e3 * (time.perf_counter() - t0) / n
     return out
 
@@ -108,8 +110,9 @@ def main() -> None:
         )
     s = bench_storage(20)
     print(
-        f"storage per trial: plain {s['plain']:.1f} ms, fast {s['fast']:.1f} ms "
-        f"(parent side {s['fast']:.1f} incl. encoding), ratio {s['plain'] / s['fast']:.2f}x"
+        f"storage per trial in the parent: plain (encode + 5 fsyncs) {s['plain']:.1f} ms, "
+        f"fast (1 fsync) {s['fast']:.1f} ms, ratio {s['plain'] / s['fast']:.2f}x; "
+        f"npz encoding (now in the worker) {s['encode']:.1f} ms"
     )
     if args.full:
         print(f"load average before the full study: {_load()}")

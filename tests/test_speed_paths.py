@@ -1,7 +1,8 @@
 """The study's fast paths change no result: the fused Rust stepping
 (``LanderCore.step_record``) flies bit for bit the flight of the two-crossing loop,
 and a study stored through them (worker-side npz encoding, one fsync per trial) has
-the same ``trials.csv`` and trajectory bytes as one stored the plain way."""
+the same ``trials.csv`` and trajectory bytes as one flown by the reference loop and
+stored the plain way (every file fsynced, encoded in the parent)."""
 
 from __future__ import annotations
 

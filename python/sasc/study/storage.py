@@ -144,18 +144,20 @@ def atomic_write_json(path: str | os.PathLike, obj, *, durable: bool = True) -> 
 
 
 def encode_npz(arrays: dict[str, np.ndarray]) -> bytes:
-    """The bytes of a compressed ``.npz`` file holding ``arrays`` (``np.savez_compressed``).
+    """The bytes of an ``.npz`` file holding ``arrays`` (``np.savez``, uncompressed).
 
+    Uncompressed: deflate took ~10 ms per study trial (more than flying a short
+    trial) for a file ~2.7x smaller; reading is faster too. ``np.load`` reads both.
     Separate from writing so that a worker process can encode and the parent only
     writes (the study runner does this).
     """
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    np.savez(buf, **arrays)
     return buf.getvalue()
 
 
 def atomic_save_npz(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> None:
-    """Save arrays to an ``.npz`` file atomically (compressed)."""
+    """Save arrays to an ``.npz`` file atomically (see :func:`encode_npz`)."""
     atomic_write_bytes(path, encode_npz(arrays))
 
 
