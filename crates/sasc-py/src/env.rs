@@ -73,6 +73,17 @@ fn circles_array<'py>(py: Python<'py>, cs: &[Circle]) -> Bound<'py, PyArray2<f64
     a.into_pyarray(py)
 }
 
+/// What `LanderCore.step_record` returns: (state, time, outcome, airborne,
+/// u_main, u_side), plain floats so the Python loop builds no arrays.
+type RecordedTuple = (
+    (f64, f64, f64, f64, f64, f64),
+    f64,
+    Option<&'static str>,
+    bool,
+    f64,
+    f64,
+);
+
 /// LanderCore(layout_json: str, config_json: str | None = None)
 ///
 /// One lander episode in a layout (the Rust core of `sasc.envs.LanderEnv`).
@@ -181,10 +192,8 @@ impl LanderCore {
         &mut self,
         main: f64,
         side: f64,
-        controller: Option<PyRefMut<'_, PySafetyController>>,
-    ) -> PyResult<((f64, f64, f64, f64, f64, f64), f64, Option<&'static str>, bool, f64, f64)>
-    {
-        let mut controller = controller;
+        mut controller: Option<PyRefMut<'_, PySafetyController>>,
+    ) -> PyResult<RecordedTuple> {
         let ctrl = controller.as_mut().map(|c| c.inner_mut());
         let r = self.rec.step(&mut self.env, ctrl, [main, side]).py()?;
         let s = r.state;
