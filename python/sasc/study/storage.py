@@ -30,6 +30,7 @@ import json
 import math
 import os
 import tempfile
+import zipfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -144,15 +145,21 @@ def atomic_write_json(path: str | os.PathLike, obj, *, durable: bool = True) -> 
 
 
 def encode_npz(arrays: dict[str, np.ndarray]) -> bytes:
-    """The bytes of an ``.npz`` file holding ``arrays`` (``np.savez``, uncompressed).
+    """The bytes of a compressed ``.npz`` file holding ``arrays``.
 
-    Uncompressed: deflate took ~10 ms per study trial (more than flying a short
-    trial) for a file ~2.7x smaller; reading is faster too. ``np.load`` reads both.
-    Separate from writing so that a worker process can encode and the parent only
-    writes (the study runner does this).
+    The layout of ``np.savez_compressed`` (one ``<key>.npy`` deflated member per
+    array) at zlib level 1: ~2x faster to write than the default level 6 (which took
+    ~10 ms per study trial, more than flying a short one) for files ~5% larger, and
+    ~6x smaller than uncompressed. Separate from writing so that a worker process can
+    encode and the parent only writes (the study runner does this).
     """
     buf = io.BytesIO()
-    np.savez(buf, **arrays)
+    with zipfile.ZipFile(
+        buf, mode="w", compression=zipfile.ZIP_DEFLATED, allowZip64=True, compresslevel=1
+    ) as zf:
+        for key, val in arrays.items():
+            with zf.open(key + ".npy", "w", force_zip64=True) as f:
+                np.lib.format.write_array(f, np.asanyarray(val), allow_pickle=False)
     return buf.getvalue()
 
 
