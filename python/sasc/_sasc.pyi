@@ -25,6 +25,19 @@ class LanderCore:
     def __init__(self, layout_json: str, config_json: str | None = None) -> None: ...
     def reset(self, seed: int) -> NDArray[np.float64]: ...  # (6,)
     def reset_to(self, seed: int, state: ArrayLike) -> NDArray[np.float64]: ...  # (6,)
+    def record_start(self, max_steps: int) -> None:
+        """Start recording at the current (just reset) instant; max_steps >= 1."""
+    def step_record(
+        self, main: float, side: float, controller: SafetyController | None = None
+    ) -> tuple[
+        tuple[float, float, float, float, float, float], float, str | None, bool, float, float
+    ]:
+        """One recorded step (state, time, outcome, airborne, applied main, applied side);
+        with a controller, it decides on the pre-step state and context, then steps."""
+    def obstacle_list(self) -> list[tuple[float, float, float, float, float]]:
+        """Current obstacles as (cx, cy, r, vx, vy) tuples."""
+    def record_finish(self) -> dict[str, NDArray[Any]]:
+        """t, states, u_h, u_a, u, mode, obstacles (NaN-padded), clearance."""
     def gym_reset(
         self, seed: int, initial_state: ArrayLike | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:

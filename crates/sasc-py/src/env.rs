@@ -9,8 +9,10 @@ use pyo3::types::{PyDict, PyString, PyTuple};
 use sasc_core::batch::{BatchEnv, BatchStep};
 use sasc_core::env::{EnvConfig, LanderEnv};
 use sasc_core::layout::Layout;
+use sasc_core::rollout::Recorder;
 use sasc_core::{Circle, SascError};
 
+use crate::control::PySafetyController;
 use crate::error::IntoPyResult;
 
 fn shape_str(shape: &[usize]) -> String {
@@ -109,6 +111,17 @@ fn circles_array<'py>(py: Python<'py>, cs: &[Circle]) -> Bound<'py, PyArray2<f64
     array2(py, cs.len(), 5, &flat)
 }
 
+/// What `LanderCore.step_record` returns: (state, time, outcome, airborne,
+/// u_main, u_side), plain floats so the Python loop builds no arrays.
+type RecordedTuple = (
+    (f64, f64, f64, f64, f64, f64),
+    f64,
+    Option<&'static str>,
+    bool,
+    f64,
+    f64,
+);
+
 /// LanderCore(layout_json: str, config_json: str | None = None)
 ///
 /// One lander episode in a layout (the Rust core of `sasc.envs.LanderEnv`).
@@ -118,6 +131,8 @@ pub struct LanderCore {
     env: LanderEnv,
     /// The layout name as a Python string (shared by every info dict).
     name: Py<PyString>,
+    /// Per-step recorder of the study's fused loop (`step_record`).
+    rec: Recorder,
 }
 
 impl LanderCore {
@@ -173,7 +188,11 @@ impl LanderCore {
         let cfg = EnvConfig::from_json(config_json).py()?;
         let env = LanderEnv::new(layout, cfg).py()?;
         let name = PyString::new(py, &env.layout().name).unbind();
-        Ok(LanderCore { env, name })
+        Ok(LanderCore {
+            env,
+            name,
+            rec: Recorder::new(),
+        })
     }
 
     /// gym_reset(seed: int, initial_state: ndarray (6,) | None = None)
@@ -288,6 +307,84 @@ impl LanderCore {
             nearest,
         )
             .into_pyobject(py)
+    }
+
+    /// record_start(max_steps: int): start recording the episode at the current
+    /// (just reset) instant; at most `max_steps` steps of `step_record` follow.
+    fn record_start(&mut self, max_steps: usize) -> PyResult<()> {
+        self.rec.start(&self.env, max_steps).py()
+    }
+
+    /// step_record(main: float, side: float, controller: SafetyController | None = None)
+    /// -> (state: tuple of 6 floats, time, outcome: str | None, airborne: bool,
+    /// u_main, u_side)
+    ///
+    /// One recorded step (the study's fused loop): with a controller it decides
+    /// on the state and safety context before the step (as `decide` with
+    /// `safety_context()` would) and the env applies its `u`; without one the
+    /// env applies (main, side). `u_*` is the applied action. Raises
+    /// `StateError` when not started or after `max_steps` steps.
+    #[pyo3(signature = (main, side, controller = None))]
+    fn step_record(
+        &mut self,
+        main: f64,
+        side: f64,
+        mut controller: Option<PyRefMut<'_, PySafetyController>>,
+    ) -> PyResult<RecordedTuple> {
+        let ctrl = controller.as_mut().map(|c| c.inner_mut());
+        let r = self.rec.step(&mut self.env, ctrl, [main, side]).py()?;
+        let s = r.state;
+        Ok((
+            (s[0], s[1], s[2], s[3], s[4], s[5]),
+            r.time,
+            r.outcome.map(|o| o.as_str()),
+            r.airborne,
+            r.u[0],
+            r.u[1],
+        ))
+    }
+
+    /// Obstacles now in the world as a list of (cx, cy, r, vx, vy) tuples.
+    fn obstacle_list(&self) -> Vec<(f64, f64, f64, f64, f64)> {
+        self.env
+            .obstacles()
+            .iter()
+            .map(|c| {
+                (
+                    c.center[0],
+                    c.center[1],
+                    c.radius,
+                    c.velocity[0],
+                    c.velocity[1],
+                )
+            })
+            .collect()
+    }
+
+    /// record_finish() -> dict of arrays: t (T+1,), states (T+1, 6), u_h, u_a,
+    /// u (T, 2), mode (T,) int8, obstacles (T+1, K, 5) NaN-padded, clearance (T+1,).
+    fn record_finish<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let r = &self.rec;
+        let n = r.n_steps();
+        let d = PyDict::new(py);
+        let rows = |v: &[f64], m: usize, c: usize| {
+            Array2::from_shape_vec((m, c), v.to_vec())
+                .expect("recorder shapes")
+                .into_pyarray(py)
+        };
+        d.set_item("t", PyArray1::from_slice(py, r.t()))?;
+        d.set_item("states", rows(r.states(), n + 1, 6))?;
+        d.set_item("u_h", rows(r.u_h(), n, 2))?;
+        d.set_item("u_a", rows(r.u_a(), n, 2))?;
+        d.set_item("u", rows(r.u(), n, 2))?;
+        d.set_item("mode", PyArray1::from_slice(py, r.mode()))?;
+        let (k, obs) = r.padded_obstacles();
+        d.set_item(
+            "obstacles",
+            PyArray1::from_vec(py, obs).reshape([n + 1, k, 5])?,
+        )?;
+        d.set_item("clearance", PyArray1::from_slice(py, r.clearance()))?;
+        Ok(d)
     }
 
     /// Current state (6,).

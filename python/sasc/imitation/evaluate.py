@@ -257,6 +257,10 @@ class _CorePilot:
     def reset(self, scene_info: dict[str, Any]) -> None:
         """pi_il has no episode state."""
 
+    def next_decides(self) -> bool:
+        """pi_il acts on every step (fly_layout then reads the scene every step)."""
+        return True
+
     def command(self, state, obstacles, t) -> tuple[float, float]:
         a = self._act(state)
         return float(a[0]), float(a[1])
