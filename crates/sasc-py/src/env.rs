@@ -173,6 +173,20 @@ impl LanderCore {
         Ok(d)
     }
 
+    /// The row (cx, cy, r, vx, vy) of the obstacle whose surface is closest to
+    /// `p`: the rule of `SafetyContext::nearest_obstacle` (first of equals),
+    /// without cloning the obstacle list.
+    fn nearest_row(&self, p: [f64; 2]) -> Option<[f64; 5]> {
+        let mut nearest: Option<([f64; 5], f64)> = None;
+        for c in self.env.obstacles() {
+            let d = c.clearance(p, 0.0);
+            if nearest.is_none_or(|(_, b)| d.total_cmp(&b).is_lt()) {
+                nearest = Some((circle_row(&c), d));
+            }
+        }
+        nearest.map(|n| n.0)
+    }
+
     fn obs<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
         // f64 -> f32 rounds to nearest, as numpy's astype(float32).
         PyArray1::from_slice(py, &self.env.state().map(|x| x as f32))
@@ -240,17 +254,7 @@ impl LanderCore {
     ) -> PyResult<Bound<'py, PyTuple>> {
         let a = read_action(action)?;
         let r = self.env.step(a).py()?;
-        // Same rule as `SafetyContext::nearest_obstacle` (first of equals),
-        // without cloning the obstacle list.
-        let p = [r.state[0], r.state[1]];
-        let mut nearest: Option<([f64; 5], f64)> = None;
-        for c in self.env.obstacles() {
-            let d = c.clearance(p, 0.0);
-            if nearest.is_none_or(|(_, b)| d.total_cmp(&b).is_lt()) {
-                nearest = Some((circle_row(&c), d));
-            }
-        }
-        let nearest = nearest.map(|n| n.0);
+        let nearest = self.nearest_row([r.state[0], r.state[1]]);
         let info = self.info(py, r.outcome.map(|o| o.as_str()), nearest)?;
         (self.obs(py), r.reward, r.outcome.is_some(), info).into_pyobject(py)
     }
@@ -291,10 +295,8 @@ impl LanderCore {
         let lc = self.env.leg_contacts();
         let obstacles = self.env.obstacles();
         let nearest = self
-            .env
-            .safety_context()
-            .nearest_obstacle([r.state[0], r.state[1]], 0.0)
-            .map(|(c, _)| PyArray1::from_slice(py, &circle_row(c)));
+            .nearest_row([r.state[0], r.state[1]])
+            .map(|row| PyArray1::from_slice(py, &row));
         (
             PyArray1::from_slice(py, &r.state),
             r.reward,
