@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from sasc.control import SafetyAutonomy, SharedControl, default_model
-from sasc.control.adapters import adapter_for
+from sasc.control.adapters import adapter_for, default_config_for
 from sasc.control.collect import pd_hover
 
 #: Upright means |theta| below this (rad): not tipped past ~57 degrees.
@@ -38,7 +38,7 @@ def hover_fraction(
     """Fraction of seeded starts the autonomy alone keeps airborne and upright."""
     env = gym.make(env_id, max_episode_steps=10**6)
     adapter = adapter_for(env)
-    pi = SafetyAutonomy(_model(env_id))
+    pi = SafetyAutonomy(_model(env_id), **default_config_for(env))
     steps = int(round(seconds * 50))
     ok = 0
     for seed in range(n_starts):
@@ -59,15 +59,10 @@ def hover_fraction(
     return ok / n_starts
 
 
-# The safety issue asks for >= 95% in every env. The moving-obstacle env reaches 90%
-# today (docs/control.md, "Third shift"): it is held to that floor, so a regression still
-# fails, and the gap stays visible here and in the issue until the autonomy dodges better.
-HOVER_FLOOR = {"sasc/LanderMovingObstacles-v0": 0.88}
-
-
 @pytest.mark.parametrize("env_id", _env_ids())
 def test_autonomy_alone_keeps_lander_up_from_varied_starts(env_id):
-    assert hover_fraction(env_id, 50) >= HOVER_FLOOR.get(env_id, 0.95)
+    # The safety issue's bar: >= 95% of 50 varied starts in every env.
+    assert hover_fraction(env_id, 50) >= 0.95
 
 
 def _noisy_operator_crashes(env_id: str, wrapped: bool, n: int = 16) -> int:

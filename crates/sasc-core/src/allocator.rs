@@ -14,7 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::cost::{hull_clearance, HULL_EXTENT};
+use crate::cost::{hull_clearance_sc, HULL_EXTENT};
 use crate::error::{Result, SascError};
 use crate::koopman::{KoopmanModel, ModelInput, Workspace};
 use crate::sac::action_to_engine;
@@ -175,9 +175,16 @@ impl UnsafePredicate {
         Ok(())
     }
 
-    /// Obstacle limits of `x` at time offset `t` (obstacles moved by `t`).
+    /// Obstacle limits of `x` at time offset `t` (obstacles moved by `t`);
+    /// `sc` = (sin, cos) of x's theta.
     #[inline]
-    fn check_obstacles(&self, x: &State, t: f64, ctx: &SafetyContext) -> Option<Reason> {
+    fn check_obstacles(
+        &self,
+        x: &State,
+        sc: (f64, f64),
+        t: f64,
+        ctx: &SafetyContext,
+    ) -> Option<Reason> {
         if let Some(d) = self.obstacle_distance {
             if let Some((_, c)) = ctx.nearest_obstacle([x[0], x[1]], t) {
                 if c < d {
@@ -187,11 +194,15 @@ impl UnsafePredicate {
         }
         if let Some(d) = self.obstacle_clearance {
             for c in &ctx.obstacles {
-                // The outline is within HULL_EXTENT of the centre: skip far obstacles.
-                if c.clearance([x[0], x[1]], t) - HULL_EXTENT >= d {
+                // The outline is within HULL_EXTENT of the centre: skip far
+                // obstacles (squared centre distance, no square root).
+                let reach = c.radius + HULL_EXTENT + d;
+                let o = c.center_at(t);
+                let (dx, dy) = (x[0] - o[0], x[1] - o[1]);
+                if reach > 0.0 && dx * dx + dy * dy >= reach * reach {
                     continue;
                 }
-                if hull_clearance([x[0], x[1], x[2]], c, t).0 < d {
+                if hull_clearance_sc([x[0], x[1], x[2]], sc, c, t).0 < d {
                     return Some(Reason::ObstacleNear);
                 }
             }
@@ -202,7 +213,7 @@ impl UnsafePredicate {
     /// Static check of `x` at time offset `t` (obstacles moved by `t`).
     #[inline]
     pub fn check_static(&self, x: &State, t: f64, ctx: &SafetyContext) -> Option<Reason> {
-        if let Some(r) = self.check_obstacles(x, t, ctx) {
+        if let Some(r) = self.check_obstacles(x, x[2].sin_cos(), t, ctx) {
             return Some(r);
         }
         self.check_body(x, ctx)
@@ -259,11 +270,13 @@ impl UnsafePredicate {
             ModelInput::Engine => action_to_engine(u_h),
         };
         let mut xk = *x;
+        let mut sc = x[2].sin_cos();
         for k in 1..=steps {
-            xk = model.step_ws(&xk, &u, ws);
+            xk = model.step_sc(&xk, sc, &u, ws);
+            sc = xk[2].sin_cos();
             let t = k as f64 * dt;
             if k <= obst_steps {
-                if let Some(r) = self.check_obstacles(&xk, t, ctx) {
+                if let Some(r) = self.check_obstacles(&xk, sc, t, ctx) {
                     return Some(r.predicted());
                 }
             }

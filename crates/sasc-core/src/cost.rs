@@ -79,29 +79,91 @@ pub const BODY_POINTS: [[f64; 2]; 10] = [
 /// the outline's clearance is at least the centre's clearance minus this.
 pub const HULL_EXTENT: f64 = 1.2143;
 
-/// Obstacle barrier terms bounded below this value (relative to
-/// `barrier_weight`) are skipped: far obstacles cost nothing to evaluate.
-const NEGLIGIBLE: f64 = 1e-4;
+/// Obstacle barrier terms bounded below 1e-4 (relative to `barrier_weight`)
+/// are skipped: far obstacles cost nothing to evaluate. (s / d)^n < 1e-4
+/// holds for d > s * 10^(4/n); this table holds 10^(4/n) for n = 2..=16.
+const NEGLIGIBLE_RATIO: [f64; 15] = [
+    100.0,
+    21.544346900318832,
+    10.0,
+    6.309573444801933,
+    4.641588833612778,
+    3.72759372031494,
+    3.1622776601683795,
+    2.7825594022071245,
+    2.51188643150958,
+    2.3101297000831598,
+    2.154434690031884,
+    2.0309176209047357,
+    1.93069772888325,
+    1.847849797422291,
+    1.7782794100389228,
+];
+
+/// x^n by squaring, inlined (`powi` is a libm call on the hot path).
+#[inline(always)]
+fn ipow(x: f64, n: i32) -> f64 {
+    if n == 8 {
+        // The default order, without the loop's branches.
+        let x2 = x * x;
+        let x4 = x2 * x2;
+        return x4 * x4;
+    }
+    let (mut r, mut b, mut e) = (1.0, x, n as u32);
+    while e > 0 {
+        if e & 1 == 1 {
+            r *= b;
+        }
+        b *= b;
+        e >>= 1;
+    }
+    r
+}
 
 /// Clearance (m) from the lander's outline at pose (x, y, theta) to the
 /// surface of `c` at time offset `t`, and its gradient w.r.t. (x, y, theta).
 #[inline]
 pub fn hull_clearance(pose: [f64; 3], c: &crate::scene::Circle, t: f64) -> (f64, [f64; 3]) {
+    hull_clearance_sc(pose, pose[2].sin_cos(), c, t)
+}
+
+/// [`hull_clearance`] given (sin theta, cos theta): the nearest outline
+/// point by squared distance, then one square root.
+#[inline]
+pub fn hull_clearance_sc(
+    pose: [f64; 3],
+    (s, co): (f64, f64),
+    c: &crate::scene::Circle,
+    t: f64,
+) -> (f64, [f64; 3]) {
     let centre = c.center_at(t);
-    let (s, co) = pose[2].sin_cos();
-    let mut best = (f64::INFINITY, [0.0; 3]);
+    let (px, py) = (pose[0] - centre[0], pose[1] - centre[1]);
+    let mut best = (f64::INFINITY, 0.0, 0.0, 0.0, 0.0);
     for b in BODY_POINTS {
         let (rx, ry) = (co * b[0] - s * b[1], s * b[0] + co * b[1]);
-        let (dx, dy) = (pose[0] + rx - centre[0], pose[1] + ry - centre[1]);
-        let dist = (dx * dx + dy * dy).sqrt();
-        let d = dist - c.radius;
-        if d < best.0 {
-            let n = dist.max(1e-9);
-            // d(rx, ry)/dtheta = (-ry, rx).
-            best = (d, [dx / n, dy / n, (-dx * ry + dy * rx) / n]);
+        let (dx, dy) = (px + rx, py + ry);
+        let d2 = dx * dx + dy * dy;
+        if d2 < best.0 {
+            best = (d2, dx, dy, rx, ry);
         }
     }
-    best
+    let (d2, dx, dy, rx, ry) = best;
+    let dist = d2.sqrt();
+    let n = dist.max(1e-9);
+    // d(rx, ry)/dtheta = (-ry, rx).
+    (dist - c.radius, [dx / n, dy / n, (-dx * ry + dy * rx) / n])
+}
+
+/// An obstacle's barrier term, prepared once per decision: its length scale
+/// (which grows with its speed) and the centre distance beyond which the
+/// term is negligible.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ObstacleTerm {
+    pub circle: crate::scene::Circle,
+    /// Barrier length scale s (m).
+    pub scale: f64,
+    /// Centre distance (m) beyond which the term is below 1e-4 w.
+    pub cutoff: f64,
 }
 
 impl Default for SafetyCost {
@@ -116,7 +178,7 @@ impl Default for SafetyCost {
             obstacle_scale: 0.6,
             obstacle_speed_scale: 0.35,
             ground_scale: 1.5,
-            edge_scale: 6.0,
+            edge_scale: 4.0,
             body_radius: 0.6,
             ground_margin: 0.6,
             min_clearance: 0.1,
@@ -172,7 +234,7 @@ impl SafetyCost {
         let n = self.order;
         let de = d.max(self.min_clearance);
         let r = scale / de;
-        let v = self.barrier_weight * r.powi(n);
+        let v = self.barrier_weight * ipow(r, n);
         let dv = -(n as f64) * v / de;
         if d >= self.min_clearance {
             (v, dv)
@@ -181,12 +243,68 @@ impl SafetyCost {
         }
     }
 
+    /// The barrier term of obstacle `c`.
+    #[inline]
+    pub fn obstacle_term(&self, c: &crate::scene::Circle) -> ObstacleTerm {
+        let speed = (c.velocity[0] * c.velocity[0] + c.velocity[1] * c.velocity[1]).sqrt();
+        let scale = self.obstacle_scale + self.obstacle_speed_scale * speed;
+        let far = NEGLIGIBLE_RATIO[(self.order - 2).clamp(0, 14) as usize];
+        let reach = if self.hull {
+            HULL_EXTENT
+        } else {
+            self.body_radius
+        };
+        ObstacleTerm {
+            circle: *c,
+            scale,
+            cutoff: c.radius + reach + scale * far,
+        }
+    }
+
+    /// The obstacle terms of `ctx`, into `out` (reused buffer).
+    pub fn prepare(&self, ctx: &SafetyContext, out: &mut Vec<ObstacleTerm>) {
+        out.clear();
+        out.extend(ctx.obstacles.iter().map(|c| self.obstacle_term(c)));
+    }
+
     /// Cost l(x, t) at horizon time offset `t` (s) and its gradient dl/dx.
     #[inline]
     pub fn eval_grad(&self, x: &State, t: f64, ctx: &SafetyContext, grad: &mut [f64; 6]) -> f64 {
+        let terms = ctx.obstacles.iter().map(|c| self.obstacle_term(c));
+        self.eval_terms(x, None, t, ctx, terms, grad)
+    }
+
+    /// [`Self::eval_grad`] with the obstacle terms of [`Self::prepare`] and
+    /// `sc` = (sin theta, cos theta) of `x`, which the horizon loop shares
+    /// with the model step.
+    #[inline]
+    pub fn eval_grad_prepared(
+        &self,
+        x: &State,
+        sc: (f64, f64),
+        t: f64,
+        ctx: &SafetyContext,
+        terms: &[ObstacleTerm],
+        grad: &mut [f64; 6],
+    ) -> f64 {
+        self.eval_terms(x, Some(sc), t, ctx, terms.iter().copied(), grad)
+    }
+
+    #[inline(always)]
+    fn eval_terms(
+        &self,
+        x: &State,
+        mut trig: Option<(f64, f64)>,
+        t: f64,
+        ctx: &SafetyContext,
+        terms: impl Iterator<Item = ObstacleTerm>,
+        grad: &mut [f64; 6],
+    ) -> f64 {
         let (wt, wx, wy, wo) = (self.w_theta, self.w_vx, self.w_vy, self.w_omega);
-        let mut l =
-            (wt * x[2]).powi(2) + (wx * x[3]).powi(2) + (wy * x[4]).powi(2) + (wo * x[5]).powi(2);
+        let mut l = (wt * x[2]) * (wt * x[2])
+            + (wx * x[3]) * (wx * x[3])
+            + (wy * x[4]) * (wy * x[4])
+            + (wo * x[5]) * (wo * x[5]);
         *grad = [
             0.0,
             0.0,
@@ -196,31 +314,28 @@ impl SafetyCost {
             2.0 * wo * wo * x[5],
         ];
         // Every obstacle at its predicted position (summed, so that a gap
-        // between two obstacles has its minimum in the middle).
-        let p = [x[0], x[1]];
-        for c in &ctx.obstacles {
-            let speed = (c.velocity[0] * c.velocity[0] + c.velocity[1] * c.velocity[1]).sqrt();
-            let scale = self.obstacle_scale + self.obstacle_speed_scale * speed;
+        // between two obstacles has its minimum in the middle); far ones
+        // (beyond the term's cutoff) are skipped.
+        for term in terms {
+            let c = &term.circle;
+            let centre = c.center_at(t);
+            let (dxp, dyp) = (x[0] - centre[0], x[1] - centre[1]);
+            let d2 = dxp * dxp + dyp * dyp;
+            if d2 > term.cutoff * term.cutoff {
+                continue;
+            }
             if self.hull {
-                // Cheap bound first: the outline is within HULL_EXTENT of the centre.
-                let centre = c.center_at(t);
-                let (dxp, dyp) = (p[0] - centre[0], p[1] - centre[1]);
-                let lb = (dxp * dxp + dyp * dyp).sqrt() - c.radius - HULL_EXTENT;
-                if lb > 0.0 && (scale / lb).powi(self.order) < NEGLIGIBLE {
-                    continue;
-                }
-                let (d, g) = hull_clearance([x[0], x[1], x[2]], c, t);
-                let (v, dv) = self.barrier(d, scale);
+                let sc = *trig.get_or_insert_with(|| x[2].sin_cos());
+                let (d, g) = hull_clearance_sc([x[0], x[1], x[2]], sc, c, t);
+                let (v, dv) = self.barrier(d, term.scale);
                 l += v;
                 grad[0] += dv * g[0];
                 grad[1] += dv * g[1];
                 grad[2] += dv * g[2];
             } else {
-                let centre = c.center_at(t);
-                let (dxp, dyp) = (p[0] - centre[0], p[1] - centre[1]);
-                let dist = (dxp * dxp + dyp * dyp).sqrt().max(1e-9);
+                let dist = d2.sqrt().max(1e-9);
                 let clear = dist - c.radius;
-                let (v, dv) = self.barrier(clear - self.body_radius, scale);
+                let (v, dv) = self.barrier(clear - self.body_radius, term.scale);
                 l += v;
                 grad[0] += dv * dxp / dist;
                 grad[1] += dv * dyp / dist;

@@ -4,6 +4,7 @@
 
 mod basis;
 mod edmd;
+mod kernel;
 mod model;
 
 pub use basis::{basis_by_name, Basis, PaperBasis, PAPER_DIM};

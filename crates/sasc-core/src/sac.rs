@@ -19,13 +19,15 @@
 //! 4. duration line search: lambda = max_duration, shrunk by `omega` up to
 //!    `backtracks` times until the cost of applying u2*(tau) on
 //!    [tau - lambda/2, tau + lambda/2] is below J1;
-//! 5. output u2*(tau) now if that interval covers t0, otherwise u1(t0).
+//! 5. output u2*(tau) now if that interval covers t0, otherwise u1(t0). A
+//!    trial interval that starts after t0 ends the search: it and every
+//!    shorter one leave u1 applied now, and the plan is re-made next step.
 
 use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
-use crate::cost::SafetyCost;
+use crate::cost::{ObstacleTerm, SafetyCost};
 use crate::error::{ensure_finite, Result, SascError};
 use crate::koopman::{KoopmanModel, ModelInput, Workspace};
 use crate::scene::{Action, SafetyContext, State};
@@ -70,9 +72,13 @@ const STAB_KVY: f64 = 2.0;
 /// Largest tilt the feedback asks for (rad).
 const STAB_TILT: f64 = 0.3;
 /// Attitude cascade: wanted spin = K_SPIN (theta* - theta), angular
-/// acceleration = K_ATT (spin* - omega) (the simulated operators' gains).
-const STAB_K_SPIN: f64 = 2.0;
-const STAB_K_ATT: f64 = 4.0;
+/// acceleration = K_ATT (spin* - omega). With the side engine dead below
+/// half thrust, the operators' softer gains (2, 4) left commands under the
+/// dead zone and the hover swung +-3 m/s in a 5 s limit cycle; (2.5, 5)
+/// damps it (moving-env autonomy-alone hover 96% -> 100%) with shared
+/// control as before; (3, 6) stalls shared trials (docs/control.md).
+const STAB_K_SPIN: f64 = 2.5;
+const STAB_K_ATT: f64 = 5.0;
 /// Obstacle dodge of the stabilising nominal: obstacles whose closest
 /// approach to the lander at rest comes within `radius + DODGE_BODY +
 /// DODGE_MARGIN` (m) in at most DODGE_LOOK (s) set a wanted velocity
@@ -90,6 +96,18 @@ const DODGE_MIN_SPEED: f64 = 0.5;
 const DODGE_GROUND: f64 = 4.0;
 /// Nor up closer than this to the top edge (m).
 const DODGE_TOP: f64 = 2.0;
+
+/// max(cos theta, 0.5) of the stabilising feedback's tilt compensation, by
+/// its 4th-order Taylor polynomial (within 0.4% where cos > 0.5; a libm cos
+/// per horizon step was a tenth of a decision's time).
+#[inline(always)]
+fn tilt_factor(theta: f64) -> f64 {
+    if theta.abs() >= std::f64::consts::FRAC_PI_3 {
+        return 0.5;
+    }
+    let t2 = theta * theta;
+    (1.0 - 0.5 * t2 + t2 * t2 / 24.0).max(0.5)
+}
 
 /// Wanted velocity (vx, vy) that takes the lander at `x` out of the path of
 /// the most imminent obstacle of `ctx` (zero if none threatens).
@@ -260,7 +278,7 @@ pub struct SacOutput {
     pub u_a: Action,
     /// Chosen application time (s after now); NaN if no improving action.
     pub tau: f64,
-    /// Accepted duration (s); 0 if none.
+    /// Accepted duration (s) of an action applied now; 0 if u1 applies.
     pub duration: f64,
     /// Nominal cost J1 and cost after the accepted action.
     pub j_nominal: f64,
@@ -324,7 +342,8 @@ pub struct Sac {
     n: usize,
     ws: Workspace,
     xs: Vec<State>,
-    a: Vec<[[f64; 6]; 6]>,
+    /// A_k^T per horizon step (columns of A).
+    at: Vec<[[f64; 6]; 6]>,
     b: Vec<[[f64; 2]; 6]>,
     rho: Vec<[f64; 6]>,
     /// prefix[k] = dt * sum_{j=1..k} l(x_j).
@@ -333,6 +352,12 @@ pub struct Sac {
     u1s: Vec<Action>,
     /// Feedback gains of this decision (Stabilize nominal).
     gains: Gains,
+    /// dl/dx at each horizon state.
+    lx: Vec<[f64; 6]>,
+    /// The context's obstacle terms, prepared once per decision.
+    terms: Vec<ObstacleTerm>,
+    /// 1 / (ax_theta, b_side, a_main) of `gains`, 0 where degenerate.
+    inv_gains: [f64; 3],
     /// Wanted velocity of this decision (Stabilize nominal, obstacle dodge).
     dodge: [f64; 2],
 }
@@ -357,7 +382,7 @@ impl Sac {
             cfg,
             n,
             xs: vec![[0.0; 6]; n + 1],
-            a: vec![[[0.0; 6]; 6]; n],
+            at: vec![[[0.0; 6]; 6]; n],
             b: vec![[[0.0; 2]; 6]; n],
             rho: vec![[0.0; 6]; n + 1],
             prefix: vec![0.0; n + 1],
@@ -368,6 +393,9 @@ impl Sac {
                 b_side: 0.0,
                 ax_theta: 0.0,
             },
+            inv_gains: [0.0; 3],
+            terms: Vec::new(),
+            lx: vec![[0.0; 6]; n + 1],
             dodge: [0.0; 2],
         })
     }
@@ -453,19 +481,14 @@ impl Sac {
     #[inline]
     fn stabilize(&self, x: &State) -> Action {
         let g = &self.gains;
-        let theta_star = if g.ax_theta.abs() > 1e-6 {
-            (-STAB_KVX * (x[3] - self.dodge[0]) / g.ax_theta).clamp(-STAB_TILT, STAB_TILT)
-        } else {
-            0.0
-        };
+        // Reciprocal gains of this decision (0 where a gain is degenerate):
+        // multiplications on the horizon's serial path instead of divisions.
+        let [inv_ax, inv_side, inv_main] = self.inv_gains;
+        let theta_star = (-STAB_KVX * (x[3] - self.dodge[0]) * inv_ax).clamp(-STAB_TILT, STAB_TILT);
         let alpha = STAB_K_ATT * (STAB_K_SPIN * (theta_star - x[2]) - x[5]);
-        let side = if g.b_side.abs() > 1e-6 {
-            alpha / g.b_side
-        } else {
-            0.0
-        };
-        let main = if g.a_main.abs() > 1e-6 {
-            (g.trim[0] - STAB_KVY * (x[4] - self.dodge[1]) / g.a_main) / x[2].cos().max(0.5)
+        let side = alpha * inv_side;
+        let main = if inv_main != 0.0 {
+            (g.trim[0] - STAB_KVY * (x[4] - self.dodge[1]) * inv_main) / tilt_factor(x[2])
         } else {
             g.trim[0]
         };
@@ -487,6 +510,12 @@ impl Sac {
         match self.cfg.nominal {
             Nominal::Stabilize => {
                 self.gains = self.gains(x);
+                let inv = |v: f64| if v.abs() > 1e-6 { 1.0 / v } else { 0.0 };
+                self.inv_gains = [
+                    inv(self.gains.ax_theta),
+                    inv(self.gains.b_side),
+                    inv(self.gains.a_main),
+                ];
                 self.dodge = dodge_velocity(x, ctx);
                 self.stabilize(x)
             }
@@ -502,7 +531,11 @@ impl Sac {
         }
     }
 
-    /// Cost of applying `u2` on steps `s0..s1` and `u1` elsewhere.
+    /// Cost of applying `u2` on steps `s0..s1` and `u1` elsewhere, or any
+    /// value >= `bound` once the running sum reaches it (l >= 0, so the
+    /// full sum could only be larger: the line search rejects it either way).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn cost_with(
         &mut self,
         u1: &Action,
@@ -510,15 +543,25 @@ impl Sac {
         s0: usize,
         s1: usize,
         ctx: &SafetyContext,
+        bound: f64,
     ) -> f64 {
         let dt = self.model.dt();
         let mut x = self.xs[s0];
+        let mut sc = x[2].sin_cos();
         let mut j = self.prefix[s0];
         let mut g = [0.0; 6];
         for k in s0..self.n {
             let u = if k < s1 { *u2 } else { self.u1_at(&x, u1) };
-            x = self.model.step_ws(&x, &u, &mut self.ws);
-            j += dt * self.cost.eval_grad(&x, (k + 1) as f64 * dt, ctx, &mut g);
+            x = self.model.step_sc(&x, sc, &u, &mut self.ws);
+            sc = x[2].sin_cos();
+            let t = (k + 1) as f64 * dt;
+            j += dt
+                * self
+                    .cost
+                    .eval_grad_prepared(&x, sc, t, ctx, &self.terms, &mut g);
+            if j >= bound {
+                break;
+            }
         }
         j
     }
@@ -526,37 +569,71 @@ impl Sac {
     /// One SAC decision at state `x` (operator input `u_h` is used only by the
     /// `Operator` nominal).
     pub fn compute(&mut self, x: &State, ctx: &SafetyContext, u_h: &Action) -> Result<SacOutput> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { self.compute_avx2(x, ctx, u_h) };
+        }
+        self.compute_impl(x, ctx, u_h)
+    }
+
+    /// [`Self::compute`] compiled with AVX2, so the model's 8-lane columns
+    /// take half the instructions. No FMA: the results are bit-identical to
+    /// the baseline x86-64 build.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn compute_avx2(
+        &mut self,
+        x: &State,
+        ctx: &SafetyContext,
+        u_h: &Action,
+    ) -> Result<SacOutput> {
+        self.compute_impl(x, ctx, u_h)
+    }
+
+    #[inline(always)]
+    fn compute_impl(&mut self, x: &State, ctx: &SafetyContext, u_h: &Action) -> Result<SacOutput> {
         ensure_finite("state", x)?;
         ensure_finite("u_h", u_h)?;
         let dt = self.model.dt();
         let n = self.n;
         let u1 = self.nominal(x, ctx, u_h);
+        self.cost.prepare(ctx, &mut self.terms);
         // 1. Forward simulation of the nominal, with Jacobians and cost.
+        //    The running cost l(x_k) and its gradient are evaluated on the
+        //    way (parked in `prefix` and `lx`), sharing sin/cos of theta with
+        //    the model step.
         self.xs[0] = *x;
         self.prefix[0] = 0.0;
-        let mut lx = [0.0; 6];
+        let mut sc = x[2].sin_cos();
         for k in 0..n {
             let uk = self.u1_at(&self.xs[k], &u1);
             self.u1s[k] = uk;
-            let (next, a, b) = self.model.step_jac_ws(&self.xs[k], &uk, &mut self.ws);
+            let next = self.model.step_jac_into(
+                &self.xs[k],
+                sc,
+                &uk,
+                &mut self.ws,
+                &mut self.at[k],
+                &mut self.b[k],
+            );
             self.xs[k + 1] = next;
-            self.a[k] = a;
-            self.b[k] = b;
+            sc = next[2].sin_cos();
+            let t = (k + 1) as f64 * dt;
+            self.prefix[k + 1] =
+                self.cost
+                    .eval_grad_prepared(&next, sc, t, ctx, &self.terms, &mut self.lx[k + 1]);
         }
         // 2. Adjoint, backwards: rho_k = A_k^T rho_{k+1} + dt l_x(x_k), rho_n = dt l_x(x_n).
-        //    The running costs l(x_k) are parked in `prefix` and summed after.
         self.rho[n] = [0.0; 6];
         for k in (1..=n).rev() {
-            let l = self
-                .cost
-                .eval_grad(&self.xs[k], k as f64 * dt, ctx, &mut lx);
-            self.prefix[k] = l;
+            let lx = self.lx[k];
             let mut r = [0.0; 6];
             if k < n {
-                let a = &self.a[k];
+                let at = &self.at[k];
                 let rnext = &self.rho[k + 1];
-                for (j, rj) in r.iter_mut().enumerate() {
-                    *rj = (0..6).map(|i| a[i][j] * rnext[i]).sum();
+                for (rj, col) in r.iter_mut().zip(at) {
+                    *rj = col.iter().zip(rnext).map(|(a, r)| a * r).sum();
                 }
             }
             for j in 0..6 {
@@ -629,18 +706,71 @@ impl Sac {
         for _ in 0..=self.cfg.backtracks {
             let half = 0.5 * lambda / dt;
             let s0 = ((k as f64 + 0.5 - half).round().max(0.0)) as usize;
+            if s0 > 0 {
+                // This and every shorter interval start after t0: accepted or
+                // not, u1 applies now and the plan is discarded next step.
+                break;
+            }
             let s1 = (((k as f64 + 0.5 + half).round()) as usize).clamp(s0 + 1, n);
-            let j = self.cost_with(&u1, &u2, s0, s1, ctx);
+            let j = self.cost_with(&u1, &u2, s0, s1, ctx, j1);
             if j < j1 {
                 out.duration = (s1 - s0) as f64 * dt;
                 out.j_new = j;
-                if s0 == 0 {
-                    out.u_a = self.to_action(&u2);
-                }
+                out.u_a = self.to_action(&u2);
                 break;
             }
             lambda *= self.cfg.omega;
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Circle;
+
+    /// The AVX2 build of a decision equals the baseline build bit for bit.
+    #[test]
+    fn avx2_path_is_bit_identical() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../python/sasc/control/models/moving.json"
+        );
+        let model = KoopmanModel::from_json(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let mut sac =
+            Sac::new(Arc::new(model), SafetyCost::default(), SacConfig::default()).unwrap();
+        let ctx = SafetyContext {
+            ground_y: 1.0,
+            bounds: [0.0, 40.0, 0.0, 20.0],
+            obstacles: vec![
+                Circle {
+                    center: [8.0, 9.0],
+                    radius: 1.2,
+                    velocity: [-3.0, 0.0],
+                },
+                Circle {
+                    center: [12.0, 6.0],
+                    radius: 1.6,
+                    velocity: [-4.5, 0.1],
+                },
+            ],
+        };
+        let mut r = crate::rng::Rng::new(7);
+        for _ in 0..300 {
+            let x = [
+                r.uniform(2.0, 16.0),
+                r.uniform(2.5, 15.0),
+                r.uniform(-0.6, 0.6),
+                r.uniform(-3.0, 3.0),
+                r.uniform(-3.0, 2.0),
+                r.uniform(-1.0, 1.0),
+            ];
+            let a = sac.compute(&x, &ctx, &[0.0, 0.0]).unwrap();
+            let b = sac.compute_impl(&x, &ctx, &[0.0, 0.0]).unwrap();
+            assert_eq!(a.u_a.map(f64::to_bits), b.u_a.map(f64::to_bits));
+            assert_eq!(a.j_nominal.to_bits(), b.j_nominal.to_bits());
+            assert_eq!(a.j_new.to_bits(), b.j_new.to_bits());
+        }
     }
 }

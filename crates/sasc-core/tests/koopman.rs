@@ -215,3 +215,75 @@ fn long_trajectories_and_custom_bases_fit_exactly() {
     assert!((w[9 + 3] - DT * 0.1).abs() < 1e-9 && (w[9 + 2] + DT * 0.3).abs() < 1e-9);
     assert!((w[5 * 9] - DT * 0.25).abs() < 1e-9, "{}", w[5 * 9]);
 }
+
+/// The paper basis under another name: models on it take the generic path.
+#[derive(Debug)]
+struct PaperGeneric;
+impl sasc_core::koopman::Basis for PaperGeneric {
+    fn name(&self) -> &str {
+        "paper-generic"
+    }
+    fn dim(&self) -> usize {
+        PaperBasis.dim()
+    }
+    fn term_names(&self) -> Vec<String> {
+        PaperBasis.term_names()
+    }
+    fn eval(&self, x: &[f64; 6], u: &[f64; 2], out: &mut [f64]) {
+        PaperBasis.eval(x, u, out)
+    }
+    fn jac_x(&self, x: &[f64; 6], u: &[f64; 2], out: &mut [f64]) {
+        PaperBasis.jac_x(x, u, out)
+    }
+    fn jac_u(&self, x: &[f64; 6], u: &[f64; 2], out: &mut [f64]) {
+        PaperBasis.jac_u(x, u, out)
+    }
+}
+
+#[test]
+fn paper_fast_path_equals_the_generic_path() {
+    use sasc_core::koopman::Basis;
+    let m = fitted();
+    let w = nalgebra::DMatrix::from_row_slice(6, 25, m.coefficients());
+    let g = KoopmanModel::from_parts(Arc::new(PaperGeneric), m.dt(), w, m.meta().clone()).unwrap();
+    let (mut wf, mut wg) = (m.workspace(), g.workspace());
+    let mut r = common_model::Lcg(5);
+    for _ in 0..500 {
+        let x = [
+            r.range(0.0, 20.0),
+            r.range(0.0, 15.0),
+            r.range(-3.0, 3.0),
+            r.range(-5.0, 5.0),
+            r.range(-5.0, 5.0),
+            r.range(-2.0, 2.0),
+        ];
+        let u = [r.range(0.0, 1.0), r.range(-1.0, 1.0)];
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + a.abs());
+        let (pf, af, bf) = m.step_jac_ws(&x, &u, &mut wf);
+        let (pg, ag, bg) = g.step_jac_ws(&x, &u, &mut wg);
+        for i in 0..6 {
+            assert!(close(pf[i], pg[i]), "F[{i}] {} vs {}", pf[i], pg[i]);
+            assert!(
+                close(bf[i][0], bg[i][0]) && close(bf[i][1], bg[i][1]),
+                "B row {i}"
+            );
+            for j in 0..6 {
+                assert!(
+                    close(af[i][j], ag[i][j]),
+                    "A[{i}][{j}] {} vs {}",
+                    af[i][j],
+                    ag[i][j]
+                );
+            }
+        }
+        let (mut at, mut b) = ([[0.0; 6]; 6], [[0.0; 2]; 6]);
+        let p = m.step_jac_into(&x, x[2].sin_cos(), &u, &mut wf, &mut at, &mut b);
+        assert_eq!(p, pf);
+        assert!((0..6).all(|i| (0..6).all(|j| at[j][i] == af[i][j])) && b == bf);
+        assert_eq!(
+            m.step_sc(&x, x[2].sin_cos(), &u, &mut wf),
+            m.step_ws(&x, &u, &mut wf)
+        );
+    }
+    assert!(PaperBasis.is_paper() && !PaperGeneric.is_paper());
+}

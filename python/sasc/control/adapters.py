@@ -105,6 +105,23 @@ def adapter_for(env: Any) -> StateAdapter:
     )
 
 
+#: Controller options for Gymnasium's Box2D lander. Its world is 20 m wide and the
+#: lander starts in the middle: a 6 m edge barrier keeps the hover centred (20 s
+#: autonomy-alone hover, 50 starts: edge_scale 4 m 88%, 5 m and 6 m 100%). The sasc
+#: worlds are 40 m wide with the start 6 m from the left edge, where the library
+#: default of 4 m is best (docs/control.md, "Fourth shift").
+BOX2D_CONFIG: dict[str, Any] = {"edge_scale": 6.0}
+
+
+def default_config_for(env: Any) -> dict[str, Any]:
+    """Controller options tuned for ``env``'s world (empty if none are needed or
+    the env is not a built-in one); ``SharedControl`` puts the caller's options
+    over them."""
+    if type(env.unwrapped).__name__ == "LunarLander":
+        return dict(BOX2D_CONFIG)
+    return {}
+
+
 def box2d_engine(action: np.ndarray) -> np.ndarray:
     """The engine command Gymnasium's Box2D lander applies for ``action``
     (main off for a0 <= 0, else (a0 + 1) / 2; side dead for |a1| <= 0.5)."""

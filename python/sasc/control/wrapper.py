@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 
 from sasc._sasc import KoopmanModel, SafetyController
-from sasc.control.adapters import StateAdapter, adapter_for
+from sasc.control.adapters import StateAdapter, adapter_for, default_config_for
 from sasc.control.models import ALIASES, default_model
 
 
@@ -37,7 +37,8 @@ class SharedControl(gym.Wrapper, gym.utils.RecordConstructorArgs):
         model: the Koopman model; default: :func:`default_model` for the env.
         state_adapter: ``(obs, info, env) -> (state (6,), context dict)``;
             default: the built-in adapter for the env.
-        **config: SafetyController options (docs/control.md).
+        **config: SafetyController options (docs/control.md), over the env's own
+            defaults (``sasc.control.adapters.default_config_for``).
 
     Example:
         >>> import gymnasium as gym
@@ -74,7 +75,7 @@ class SharedControl(gym.Wrapper, gym.utils.RecordConstructorArgs):
             )
         self.adapter = state_adapter or adapter_for(env)
         self.model = model if model is not None else _model_for(env)
-        self.controller = SafetyController(self.model, **config)
+        self.controller = SafetyController(self.model, **{**default_config_for(env), **config})
         self._obs: Any = None
         self._info: dict = {}
 

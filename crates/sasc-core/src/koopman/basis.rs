@@ -21,6 +21,13 @@ pub trait Basis: Send + Sync + std::fmt::Debug {
     /// Writes d psi / du (dim x 2, row-major) into `out`.
     fn jac_u(&self, x: &State, u: &Action, out: &mut [f64]);
 
+    /// True only for [`PaperBasis`]: a model on it then steps through a
+    /// fused kernel (equal to the generic path up to rounding). Other bases
+    /// keep the default.
+    fn is_paper(&self) -> bool {
+        false
+    }
+
     /// Writes psi for `n` consecutive samples column by column:
     /// `out[j * stride + r] = psi_j(x_r, u_r)` with `x_r = states[6r..6r+6]`
     /// and `u_r = actions[2r..2r+2]` (the EDMD accumulation's layout). The
@@ -100,6 +107,10 @@ impl Basis for PaperBasis {
 
     fn dim(&self) -> usize {
         PAPER_DIM
+    }
+
+    fn is_paper(&self) -> bool {
+        true
     }
 
     fn term_names(&self) -> Vec<String> {

@@ -7,6 +7,7 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use super::basis::{basis_by_name, Basis};
+use super::kernel::PaperKernel;
 use crate::error::{ensure_finite, Result, SascError};
 use crate::scene::{Action, State, ACTION_DIM, STATE_DIM};
 
@@ -88,6 +89,8 @@ pub struct KoopmanModel {
     /// Row-major 6 x dim.
     w: Vec<f64>,
     meta: FitMeta,
+    /// Regrouped coefficients when the basis is the paper's (fast path).
+    kernel: Option<Box<PaperKernel>>,
 }
 
 impl KoopmanModel {
@@ -113,11 +116,13 @@ impl KoopmanModel {
             }
         }
         ensure_finite("w", &flat)?;
+        let kernel = basis.is_paper().then(|| Box::new(PaperKernel::new(&flat)));
         Ok(KoopmanModel {
             basis,
             dt,
             w: flat,
             meta,
+            kernel,
         })
     }
 
@@ -155,6 +160,9 @@ impl KoopmanModel {
     /// One step F(x, u), allocation-free.
     #[inline]
     pub fn step_ws(&self, x: &State, u: &Action, ws: &mut Workspace) -> State {
+        if let Some(k) = &self.kernel {
+            return k.step(x, x[2].sin_cos(), u);
+        }
         let d = self.basis.dim();
         self.basis.eval(x, u, &mut ws.psi);
         let mut out = *x;
@@ -173,6 +181,12 @@ impl KoopmanModel {
         u: &Action,
         ws: &mut Workspace,
     ) -> (State, [[f64; 6]; 6], [[f64; 2]; 6]) {
+        if let Some(k) = &self.kernel {
+            let (mut at, mut b) = ([[0.0; 6]; 6], [[0.0; 2]; 6]);
+            let next = k.step_jac_into(x, x[2].sin_cos(), u, &mut at, &mut b);
+            let a = std::array::from_fn(|i| std::array::from_fn(|j| at[j][i]));
+            return (next, a, b);
+        }
         let next = self.step_ws(x, u, ws);
         let mut a = [[0.0; 6]; 6];
         let mut b = [[0.0; 2]; 6];
@@ -182,6 +196,38 @@ impl KoopmanModel {
         self.basis
             .contract_jacobians(x, u, &self.w, &mut ws.jx, &mut ws.ju, &mut a, &mut b);
         (next, a, b)
+    }
+
+    /// [`Self::step_ws`] given `sc` = (sin x[2], cos x[2]), which a caller
+    /// that also evaluates a cost at `x` has already computed.
+    #[inline]
+    pub fn step_sc(&self, x: &State, sc: (f64, f64), u: &Action, ws: &mut Workspace) -> State {
+        match &self.kernel {
+            Some(k) => k.step(x, sc, u),
+            None => self.step_ws(x, u, ws),
+        }
+    }
+
+    /// One step given `sc` = (sin x[2], cos x[2]), with A^T written into
+    /// `at` (`at[j][i] = dF_i/dx_j`) and B into `b`: the layout SAC's adjoint
+    /// reads (rho_k = A_k^T rho_{k+1}), without returning 54 numbers by value.
+    #[inline]
+    pub fn step_jac_into(
+        &self,
+        x: &State,
+        sc: (f64, f64),
+        u: &Action,
+        ws: &mut Workspace,
+        at: &mut [[f64; 6]; 6],
+        b: &mut [[f64; 2]; 6],
+    ) -> State {
+        if let Some(k) = &self.kernel {
+            return k.step_jac_into(x, sc, u, at, b);
+        }
+        let (next, a, bb) = self.step_jac_ws(x, u, ws);
+        *at = std::array::from_fn(|j| std::array::from_fn(|i| a[i][j]));
+        *b = bb;
+        next
     }
 
     /// One step F(x, u).
