@@ -130,10 +130,13 @@ def bench_fit(n: int, repeats: int = 5) -> None:
     ours()  # warm up (thread pool, page faults)
     # Interleaved repeats: the machine is shared, so each method sees the same load.
     times: dict[str, list[float]] = {"sasc": [], "numpy normal equations": [], "numpy lstsq": []}
+    methods = {"sasc": ours, "numpy normal equations": numpy_normal, "numpy lstsq": numpy_lstsq}
     for _ in range(repeats):
-        times["sasc"].append(best_of(ours, 1))
-        times["numpy normal equations"].append(best_of(numpy_normal, 1))
-        times["numpy lstsq"].append(best_of(numpy_lstsq, 1))
+        for name, f in methods.items():
+            # OpenBLAS's workers spin for a while after numpy's last call; on 2
+            # cores a method timed right after would share its core with them.
+            time.sleep(0.3)
+            times[name].append(best_of(f, 1))
     w_ours = ours().coefficients
     np.testing.assert_allclose(w_ours, numpy_normal().T, rtol=1e-6, atol=1e-9)
     rows = {k: (min(v), float(np.median(v))) for k, v in times.items()}
@@ -149,7 +152,9 @@ def bench_fit(n: int, repeats: int = 5) -> None:
     print("|---|---|---|---|")
     for k, (best, med) in rows.items():
         print(f"| {k} | {best * 1e3:.1f} | {med * 1e3:.1f} | {best / t_ours:.2f} |")
-    print(f"sasc best = {t_ours / 0.1:.2f} x the 100 ms target")
+    print(
+        f"sasc best = {t_ours / 0.1:.2f}, median = {rows['sasc'][1] / 0.1:.2f} x the 100 ms target"
+    )
     print(note)
 
 
