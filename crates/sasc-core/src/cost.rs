@@ -129,7 +129,7 @@ pub fn hull_clearance(pose: [f64; 3], c: &crate::scene::Circle, t: f64) -> (f64,
 
 /// [`hull_clearance`] given (sin theta, cos theta): the nearest outline
 /// point by squared distance, then one square root.
-#[inline]
+#[inline(always)]
 pub fn hull_clearance_sc(
     pose: [f64; 3],
     (s, co): (f64, f64),

@@ -2,8 +2,9 @@
 
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
+use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyString};
 use sasc_core::allocator::{Allocator, OnDisagree, UnsafePredicate};
 use sasc_core::cost::SafetyCost;
 use sasc_core::sac::{Nominal, SacConfig};
@@ -64,7 +65,7 @@ fn opt_f64(v: &Bound<'_, PyAny>, k: &str) -> PyResult<Option<f64>> {
 
 /// Fills `ctx` from the env's ``info["safety_context"]`` dict, reusing its
 /// obstacle buffer.
-pub fn fill_context(d: &Bound<'_, PyAny>, ctx: &mut SafetyContext) -> PyResult<()> {
+pub fn fill_context<'py>(d: &Bound<'py, PyAny>, ctx: &mut SafetyContext) -> PyResult<()> {
     let d = d.cast::<PyDict>().map_err(|_| {
         bad(
             "context",
@@ -72,24 +73,27 @@ pub fn fill_context(d: &Bound<'_, PyAny>, ctx: &mut SafetyContext) -> PyResult<(
             d.get_type().to_string(),
         )
     })?;
-    let get = |k: &str| -> PyResult<Bound<'_, PyAny>> {
+    // Interned keys: a fresh Python string per lookup (decode + hash) was a
+    // tenth of a Python decide() call.
+    let py = d.py();
+    let get = |k: &Bound<'py, PyString>| -> PyResult<Bound<'py, PyAny>> {
         d.get_item(k)?.ok_or_else(|| {
             bad(
                 "context",
                 "keys ground_y, bounds, obstacles",
-                format!("missing {k:?}"),
+                format!("missing {:?}", k.to_string()),
             )
         })
     };
-    ctx.ground_y = get("ground_y")?
+    ctx.ground_y = get(intern!(py, "ground_y"))?
         .extract()
         .map_err(|_| bad("context.ground_y", "a number", String::new()))?;
-    let b = F64Array::new(&get("bounds")?, "context.bounds")?;
+    let b = F64Array::new(&get(intern!(py, "bounds"))?, "context.bounds")?;
     b.expect_1d("context.bounds", 4)?;
     let bv = b.to_vec();
     ctx.bounds = [bv[0], bv[1], bv[2], bv[3]];
     ctx.obstacles.clear();
-    let obs = get("obstacles")?;
+    let obs = get(intern!(py, "obstacles"))?;
     if !obs.is_none() {
         let o = F64Array::new(&obs, "context.obstacles")?;
         if !(o.shape.len() == 2 && o.shape[1] == 5
@@ -324,10 +328,10 @@ impl PySafetyController {
         fill_context(context, &mut self.ctx)?;
         let dcs = self.inner.decide(&x, &self.ctx, uh).py()?;
         let d = PyDict::new(py);
-        d.set_item("u", PyArray1::from_slice(py, &dcs.u))?;
-        d.set_item("u_a", PyArray1::from_slice(py, &dcs.u_a))?;
-        d.set_item("mode", dcs.mode.as_str())?;
-        d.set_item("reason", dcs.reason.as_str())?;
+        d.set_item(intern!(py, "u"), PyArray1::from_slice(py, &dcs.u))?;
+        d.set_item(intern!(py, "u_a"), PyArray1::from_slice(py, &dcs.u_a))?;
+        d.set_item(intern!(py, "mode"), dcs.mode.as_str())?;
+        d.set_item(intern!(py, "reason"), dcs.reason.as_str())?;
         Ok(d)
     }
 

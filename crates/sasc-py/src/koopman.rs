@@ -20,6 +20,17 @@ pub struct F64Array<'py> {
 impl<'py> F64Array<'py> {
     /// Converts `obj` with `numpy.ascontiguousarray(obj, dtype=float64)`.
     pub fn new(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Self> {
+        // Already a C-contiguous float64 array: a view, without the numpy
+        // call (a few us per argument on the per-step decide path).
+        if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
+            if arr.is_c_contiguous() {
+                let shape = arr.shape().to_vec();
+                return Ok(F64Array {
+                    arr: arr.clone(),
+                    shape,
+                });
+            }
+        }
         let np = obj.py().import("numpy")?;
         let kw = PyDict::new(obj.py());
         kw.set_item("dtype", "float64")?;

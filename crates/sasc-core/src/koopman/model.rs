@@ -199,8 +199,9 @@ impl KoopmanModel {
     }
 
     /// [`Self::step_ws`] given `sc` = (sin x[2], cos x[2]), which a caller
-    /// that also evaluates a cost at `x` has already computed.
-    #[inline]
+    /// that also evaluates a cost at `x` has already computed. Always
+    /// inlined, so SAC's AVX2 build compiles the kernel with AVX2 too.
+    #[inline(always)]
     pub fn step_sc(&self, x: &State, sc: (f64, f64), u: &Action, ws: &mut Workspace) -> State {
         match &self.kernel {
             Some(k) => k.step(x, sc, u),
@@ -211,7 +212,7 @@ impl KoopmanModel {
     /// One step given `sc` = (sin x[2], cos x[2]), with A^T written into
     /// `at` (`at[j][i] = dF_i/dx_j`) and B into `b`: the layout SAC's adjoint
     /// reads (rho_k = A_k^T rho_{k+1}), without returning 54 numbers by value.
-    #[inline]
+    #[inline(always)]
     pub fn step_jac_into(
         &self,
         x: &State,
