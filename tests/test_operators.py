@@ -183,6 +183,31 @@ def test_operator_climbs_over_an_oncoming_obstacle():
     assert climb > calm  # more main thrust: it climbs
 
 
+def test_operator_held_back_at_a_passage_aims_afresh():
+    # Held in front of a gap (the autonomy keeps replacing its input), it re-plans
+    # with a new aiming error after reaim_s of no progress; progressing, it does not.
+    gap = [[20.0, 0.7, 6.0, 0.0, 0.0], [20.0, 15.3, 6.0, 0.0, 0.0]]
+    p = OperatorParams(aim_sd=1.5, reaim_s=2.0, lapse_rate=0.0, tick_steps=1)
+    op = SimulatedOperator(p)
+    op.reset(_scene(gap))
+    first = op._route
+    stuck = np.array([13.5, 5.5, 0.0, 0.0, 0.0, 0.0])
+    for _ in range(int(1.5 / 0.02)):
+        op.act(stuck, _scene(gap))
+    assert op._route is first  # 1.5 s: still the first plan
+    for _ in range(int(1.0 / 0.02)):
+        op.act(stuck, _scene(gap))
+    assert op._route is not first and op._route.height(20.0) != first.height(20.0)
+    moving = SimulatedOperator(p)
+    moving.reset(_scene(gap))
+    plan = moving._route
+    for k in range(200):  # 4 s at 1.5 m/s: a metre every 0.67 s
+        moving.act(np.array([6.0 + 0.03 * k, 8.0, 0.0, 1.5, 0.0, 0.0]), _scene(gap))
+    assert moving._route is plan
+    with pytest.raises(InvalidArgumentError):
+        OperatorParams(reaim_s=0.0)
+
+
 def test_operator_state_round_trip():
     op = SimulatedOperator(make_participant(0, 0))
     op.observe(Transition((0, 5, 0, 0, 0, 0), (1.0, 0.9), (0, 5, 0, 0, 0.17, -0.09)))

@@ -40,8 +40,12 @@ pub struct SafetyCost {
     /// obstacle is felt from further away, `s = obstacle_scale +
     /// obstacle_speed_scale |v|` (a reaction time times the closing speed).
     pub obstacle_speed_scale: f64,
-    /// Ground barrier length scale (m).
+    /// Ground barrier length scale (m) at rest.
     pub ground_scale: f64,
+    /// Extra ground scale per m/s of descent (s): `s = ground_scale +
+    /// ground_speed_scale max(0, -vy)`. A falling lander feels the ground
+    /// from further away (the order-8 barrier is flat until close). Default 0.
+    pub ground_speed_scale: f64,
     /// World-edge barrier length scale (m); 0 disables the edge barriers.
     pub edge_scale: f64,
     /// Radius of the body around its centre of mass (m), subtracted from
@@ -99,6 +103,12 @@ const NEGLIGIBLE_RATIO: [f64; 15] = [
     1.847849797422291,
     1.7782794100389228,
 ];
+
+/// Default [`SafetyCost::ground_speed_scale`] (s): off. 0.35 s measured (docs/control.md,
+/// fourth shift): pi_il-sc ground crashes in the open env 40% -> 30% and quick-study
+/// shared success 94 -> 95%, but the dev population's passage arm one trial worse
+/// (7 of 12); too close to call, so the default stays the earlier behaviour.
+const GROUND_SPEED_SCALE: f64 = 0.0;
 
 /// x^n by squaring, inlined (`powi` is a libm call on the hot path).
 #[inline(always)]
@@ -178,6 +188,7 @@ impl Default for SafetyCost {
             obstacle_scale: 0.6,
             obstacle_speed_scale: 0.35,
             ground_scale: 1.5,
+            ground_speed_scale: GROUND_SPEED_SCALE,
             edge_scale: 4.0,
             body_radius: 0.6,
             ground_margin: 0.6,
@@ -199,6 +210,7 @@ impl SafetyCost {
             ("obstacle_scale", self.obstacle_scale),
             ("obstacle_speed_scale", self.obstacle_speed_scale),
             ("ground_scale", self.ground_scale),
+            ("ground_speed_scale", self.ground_speed_scale),
             ("edge_scale", self.edge_scale),
             ("body_radius", self.body_radius),
             ("ground_margin", self.ground_margin),
@@ -341,9 +353,15 @@ impl SafetyCost {
                 grad[1] += dv * dyp / dist;
             }
         }
-        let (v, dv) = self.barrier(x[1] - ctx.ground_y - self.ground_margin, self.ground_scale);
+        let descent = (-x[4]).max(0.0);
+        let gs = self.ground_scale + self.ground_speed_scale * descent;
+        let (v, dv) = self.barrier(x[1] - ctx.ground_y - self.ground_margin, gs);
         l += v;
         grad[1] += dv;
+        if descent > 0.0 && gs > 0.0 {
+            // The barrier is proportional to s^order in both of its regimes.
+            grad[4] -= self.ground_speed_scale * self.order as f64 * v / gs;
+        }
         if self.edge_scale > 0.0 {
             let [x_min, x_max, _, y_max] = ctx.bounds;
             let r = self.body_radius;
@@ -386,12 +404,23 @@ mod tests {
 
     #[test]
     fn gradient_matches_finite_differences() {
-        let c = SafetyCost::default();
+        let speed = SafetyCost {
+            ground_speed_scale: 0.35,
+            ..SafetyCost::default()
+        };
+        for c in [SafetyCost::default(), speed] {
+            check_gradient(&c);
+        }
+    }
+
+    fn check_gradient(c: &SafetyCost) {
         let cx = ctx();
         for (x, t) in [
             ([0.5, 4.0, 0.2, 0.3, -0.4, 0.1], 0.3),
             ([-8.2, 1.0, -0.1, 1.0, 0.2, -0.5], 0.0),
             ([1.0, 4.5, 0.0, 0.0, 0.0, 0.0], 0.8), // deep inside the floor region
+            ([6.0, 1.5, 0.1, 0.5, -3.0, 0.2], 0.0), // descending fast near the ground
+            ([6.0, 0.65, 0.0, 0.0, -2.0, 0.0], 0.0), // ... inside its linear floor
         ] {
             let mut g = [0.0; 6];
             let l = c.eval_grad(&x, t, &cx, &mut g);

@@ -70,6 +70,9 @@ class OperatorParams:
             speed (people speed up when the line is near).
         anticipation: Naive share of its own delay it compensates by extrapolating
             what it sees (1 = all); the rest is learnt with practice.
+        reaim_s: Flight time without 1 m of progress after which it aims afresh
+            through the gaps (a new aiming error): held back in front of a passage,
+            people try another height rather than pushing at the same one.
     """
 
     participant: int = 0
@@ -95,6 +98,7 @@ class OperatorParams:
     wait_prob: float = 0.2
     anticipation: float = 0.5
     sprint: float = 0.5
+    reaim_s: float = 6.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -102,6 +106,7 @@ class OperatorParams:
             if not math.isfinite(v):
                 raise InvalidArgumentError(f"OperatorParams.{f.name} must be finite, got {v}")
         positive = ("delay_s", "lapse_s", "cruise_speed", "max_tilt_deg", "cruise_height")
+        positive += ("reaim_s",)
         positive += ("a_main_belief", "b_side_belief", "prior_weight_s", "practice_tau_s")
         for name in positive:
             if not getattr(self, name) > 0.0:
@@ -167,6 +172,9 @@ class SimulatedOperator:
         self._lapse_left = 0.0
         self._lapse_stuck = False
         self._dodge: tuple[float, float] | None = None  # (target y or nan=wait, until t)
+        self._static: list[tuple[float, float, float]] = []
+        self._best_x = 0.0  # furthest x of the trial so far (m)
+        self._stalled = 0.0  # flight time since it last gained a metre (s)
 
     # ---------------------------------------------------------------- interface
     def reset(self, episode_info: dict[str, Any]) -> None:
@@ -185,18 +193,10 @@ class SimulatedOperator:
         self._n_static = len(static)
         x0 = float(episode_info.get("start_x", bounds[0] + 6.0))
         self._x0 = min(x0, self._finish - 1.0)
-        self._route = plan_route(
-            x0,
-            self._finish,
-            self._ground,
-            self._ceiling,
-            p.cruise_height,
-            static,
-            p.margin,
-            # Aim through gaps sharpens with practice (to 30% of the naive error).
-            aim_offset=self._rng.gauss(0.0, p.aim_sd)
-            * (0.3 + 0.7 * practice_factor(self.skill.flight_time, p.practice_tau_s)),
-        )
+        self._static = static
+        self._route = self._plan()
+        self._best_x = x0
+        self._stalled = 0.0
         self._buf = deque(maxlen=self._delay_steps + 1)
         self._step = 0
         self._cmd = (-1.0, 0.0)
@@ -204,6 +204,22 @@ class SimulatedOperator:
         self._dodge = None
         self._waits = self._rng.random() < p.wait_prob
         self._up = self._rng.random() < p.dodge_up
+
+    def _plan(self) -> Route:
+        """The route from the start, with a fresh aiming error through the gaps."""
+        p = self.params
+        return plan_route(
+            self._x0,
+            self._finish,
+            self._ground,
+            self._ceiling,
+            p.cruise_height,
+            self._static,
+            p.margin,
+            # Aim through gaps sharpens with practice (to 30% of the naive error).
+            aim_offset=self._rng.gauss(0.0, p.aim_sd)
+            * (0.3 + 0.7 * practice_factor(self.skill.flight_time, p.practice_tau_s)),
+        )
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         """Stick command for this step (held between control ticks)."""
@@ -285,6 +301,16 @@ class SimulatedOperator:
             return self._cmd if self._lapse_stuck else (-1.0, 0.0)
 
         x, y, th, vx, vy, om = s
+        # Held back (no metre of progress for reaim_s): aim afresh through the gaps.
+        if x > self._best_x + 1.0:
+            self._best_x = x
+            self._stalled = 0.0
+        elif self._static:
+            self._stalled += period
+            if self._stalled > p.reaim_s:
+                self._route = self._plan()
+                self._best_x = x
+                self._stalled = 0.0
         # Anticipation: extrapolate the delayed view over (part of) the delay. Naive
         # operators act on what they see; practice teaches them to lead.
         lead = p.delay_s * (1.0 - (1.0 - p.anticipation) * practice)
