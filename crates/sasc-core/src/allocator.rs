@@ -92,6 +92,9 @@ impl Reason {
     }
 }
 
+/// Default [`UnsafePredicate::edge_tilt`] (rad).
+const EDGE_TILT: Option<f64> = Some(0.35);
+
 /// When the state counts as unsafe. Each limit can be disabled with `None`;
 /// the enabled ones are OR-combined.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -112,6 +115,14 @@ pub struct UnsafePredicate {
     pub edge_distance: Option<f64>,
     /// Unsafe if |theta| exceeds this (rad).
     pub tilt: Option<f64>,
+    /// Unsafe if the hull is tilted more than this (rad) so that its main
+    /// engine pushes towards a side edge closer than `edge_tilt_distance`
+    /// (theta > 0 pushes towards x_min). Tilted into a near edge, the
+    /// autonomy has no good move left at the plain tilt limit: main thrust
+    /// drives it into the edge, no thrust drops it (docs/control.md).
+    pub edge_tilt: Option<f64>,
+    /// Reach (m) of [`Self::edge_tilt`] from a side edge.
+    pub edge_tilt_distance: f64,
     /// Also check the limits along this look-ahead (s) on the model with the
     /// operator's input held; 0 disables.
     pub lookahead: f64,
@@ -129,6 +140,8 @@ impl Default for UnsafePredicate {
             ground_distance: Some(1.0),
             edge_distance: Some(1.0),
             tilt: Some(0.6),
+            edge_tilt: EDGE_TILT,
+            edge_tilt_distance: 4.0,
             lookahead: 0.6,
             obstacle_lookahead: 1.0,
         }
@@ -144,6 +157,8 @@ impl UnsafePredicate {
             ground_distance: None,
             edge_distance: None,
             tilt: None,
+            edge_tilt: None,
+            edge_tilt_distance: 6.0,
             lookahead: 0.0,
             obstacle_lookahead: 0.0,
         }
@@ -157,12 +172,20 @@ impl UnsafePredicate {
             ("ground_distance", self.ground_distance),
             ("edge_distance", self.edge_distance),
             ("tilt", self.tilt),
+            ("edge_tilt", self.edge_tilt),
         ] {
             if let Some(v) = v {
                 if !v.is_finite() {
                     return Err(SascError::arg(n, "a finite value or None", v.to_string()));
                 }
             }
+        }
+        if !(self.edge_tilt_distance.is_finite() && self.edge_tilt_distance >= 0.0) {
+            return Err(SascError::arg(
+                "edge_tilt_distance",
+                "a finite value >= 0 m",
+                self.edge_tilt_distance.to_string(),
+            ));
         }
         for (n, v) in [
             ("lookahead", self.lookahead),
@@ -235,6 +258,12 @@ impl UnsafePredicate {
         }
         if let Some(a) = self.tilt {
             if x[2].abs() > a {
+                return Some(Reason::Tilt);
+            }
+        }
+        if let Some(a) = self.edge_tilt {
+            let (x0, x1, d) = (ctx.bounds[0], ctx.bounds[1], self.edge_tilt_distance);
+            if (x[2] > a && x[0] - x0 < d) || (x[2] < -a && x1 - x[0] < d) {
                 return Some(Reason::Tilt);
             }
         }
@@ -375,6 +404,37 @@ impl Allocator {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tilted_into_a_near_edge_is_unsafe() {
+        let p = UnsafePredicate::default();
+        let ctx = SafetyContext {
+            ground_y: 1.0,
+            bounds: [0.0, 40.0, 0.0, 20.0],
+            obstacles: vec![],
+        };
+        let at = |x: f64, theta: f64| p.check_static(&[x, 8.0, theta, 0.0, 0.0, 0.0], 0.0, &ctx);
+        // theta > 0 pushes towards x_min: unsafe near the left edge only.
+        assert_eq!(at(3.0, 0.45), Some(Reason::Tilt));
+        assert_eq!(at(3.0, -0.45), None);
+        assert_eq!(at(10.0, 0.45), None);
+        assert_eq!(at(37.0, -0.45), Some(Reason::Tilt));
+        assert_eq!(at(3.0, 0.3), None);
+        let off = UnsafePredicate {
+            edge_tilt: None,
+            ..p
+        };
+        assert_eq!(
+            off.check_static(&[3.0, 8.0, 0.45, 0.0, 0.0, 0.0], 0.0, &ctx),
+            None
+        );
+        assert!(UnsafePredicate {
+            edge_tilt_distance: f64::NAN,
+            ..p
+        }
+        .validate()
+        .is_err());
+    }
 
     #[test]
     fn rule_cases() {

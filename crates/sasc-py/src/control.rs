@@ -44,6 +44,8 @@ const KEYS: &[&str] = &[
     "ground_distance",
     "edge_distance",
     "tilt",
+    "edge_tilt",
+    "edge_tilt_distance",
     "lookahead",
     "obstacle_lookahead",
     "on_disagree",
@@ -147,7 +149,8 @@ pub fn fill_context<'py>(d: &Bound<'py, PyAny>, ctx: &mut SafetyContext) -> PyRe
 ///         obstacle_speed_scale, ground_speed_scale, edge_scale, body_radius, ground_margin,
 ///         min_clearance, hull: bool),
 ///         unsafe predicate (obstacle_distance, obstacle_clearance,
-///         ground_distance, edge_distance, tilt: number or None; lookahead,
+///         ground_distance, edge_distance, tilt, edge_tilt: number or None;
+///         edge_tilt_distance in m; lookahead,
 ///         obstacle_lookahead in s) and on_disagree = "zero" |
 ///         "autonomy" | "project". Defaults in docs/control.md.
 #[pyclass(name = "SafetyController", module = "sasc._sasc")]
@@ -232,6 +235,8 @@ impl PySafetyController {
                     "ground_distance" => pred.ground_distance = opt_f64(&v, &k)?,
                     "edge_distance" => pred.edge_distance = opt_f64(&v, &k)?,
                     "tilt" => pred.tilt = opt_f64(&v, &k)?,
+                    "edge_tilt" => pred.edge_tilt = opt_f64(&v, &k)?,
+                    "edge_tilt_distance" => pred.edge_tilt_distance = num(&v)?,
                     "lookahead" => pred.lookahead = num(&v)?,
                     "on_disagree" => {
                         alloc.on_disagree = OnDisagree::parse(&v.extract::<String>()?).py()?
@@ -305,6 +310,8 @@ impl PySafetyController {
         d.set_item("ground_distance", p.ground_distance)?;
         d.set_item("edge_distance", p.edge_distance)?;
         d.set_item("tilt", p.tilt)?;
+        d.set_item("edge_tilt", p.edge_tilt)?;
+        d.set_item("edge_tilt_distance", p.edge_tilt_distance)?;
         d.set_item("lookahead", p.lookahead)?;
         d.set_item("on_disagree", self.inner.allocator().on_disagree.as_str())?;
         Ok(d)
