@@ -92,8 +92,9 @@ impl Reason {
     }
 }
 
-/// Default [`UnsafePredicate::edge_tilt`] (rad).
+/// Default [`UnsafePredicate::edge_tilt`] (rad) and its reach (m).
 const EDGE_TILT: Option<f64> = Some(0.35);
+const EDGE_TILT_DISTANCE: f64 = 4.0;
 
 /// When the state counts as unsafe. Each limit can be disabled with `None`;
 /// the enabled ones are OR-combined.
@@ -141,7 +142,7 @@ impl Default for UnsafePredicate {
             edge_distance: Some(1.0),
             tilt: Some(0.6),
             edge_tilt: EDGE_TILT,
-            edge_tilt_distance: 4.0,
+            edge_tilt_distance: EDGE_TILT_DISTANCE,
             lookahead: 0.6,
             obstacle_lookahead: 1.0,
         }
@@ -158,7 +159,7 @@ impl UnsafePredicate {
             edge_distance: None,
             tilt: None,
             edge_tilt: None,
-            edge_tilt_distance: 6.0,
+            edge_tilt_distance: EDGE_TILT_DISTANCE,
             lookahead: 0.0,
             obstacle_lookahead: 0.0,
         }

@@ -88,6 +88,11 @@ def sasc_adapter(obs: Any, info: dict, env: Any) -> tuple[np.ndarray, dict]:
     return state, info["safety_context"]
 
 
+def _is_box2d_lander(env: Any) -> bool:
+    """True for Gymnasium's Box2D lander (any of its wrappers)."""
+    return type(env.unwrapped).__name__ == "LunarLander"
+
+
 def adapter_for(env: Any) -> StateAdapter:
     """Picks the built-in adapter for ``env`` (sasc envs or Gymnasium's Box2D lander).
 
@@ -97,7 +102,7 @@ def adapter_for(env: Any) -> StateAdapter:
     u = env.unwrapped
     if type(u).__module__.startswith("sasc."):
         return sasc_adapter
-    if type(u).__name__ == "LunarLander":
+    if _is_box2d_lander(env):
         return box2d_lander_adapter
     raise ValueError(
         f"env: no built-in state adapter for {type(u).__name__}; pass "
@@ -117,7 +122,7 @@ def default_config_for(env: Any) -> dict[str, Any]:
     """Controller options tuned for ``env``'s world (empty if none are needed or
     the env is not a built-in one); ``SharedControl`` puts the caller's options
     over them."""
-    if type(env.unwrapped).__name__ == "LunarLander":
+    if _is_box2d_lander(env):
         return dict(BOX2D_CONFIG)
     return {}
 

@@ -106,8 +106,8 @@ class OperatorParams:
             if not math.isfinite(v):
                 raise InvalidArgumentError(f"OperatorParams.{f.name} must be finite, got {v}")
         positive = ("delay_s", "lapse_s", "cruise_speed", "max_tilt_deg", "cruise_height")
-        positive += ("reaim_s",)
         positive += ("a_main_belief", "b_side_belief", "prior_weight_s", "practice_tau_s")
+        positive += ("reaim_s",)
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise InvalidArgumentError(f"OperatorParams.{name} must be > 0")
