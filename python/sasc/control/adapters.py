@@ -94,12 +94,16 @@ def _is_box2d_lander(env: Any) -> bool:
 
 
 def adapter_for(env: Any) -> StateAdapter:
-    """Picks the built-in adapter for ``env`` (sasc envs or Gymnasium's Box2D lander).
+    """Picks the adapter for ``env``: the env's own ``state_adapter`` attribute if it
+    has one, else the built-in one (sasc envs or Gymnasium's Box2D lander).
 
     Raises:
         ValueError: if no built-in adapter fits; pass ``state_adapter=``.
     """
     u = env.unwrapped
+    own = getattr(u, "state_adapter", None)
+    if callable(own):  # a world that brings its own adapter (docs/worlds.md)
+        return own
     if type(u).__module__.startswith("sasc."):
         return sasc_adapter
     if _is_box2d_lander(env):
