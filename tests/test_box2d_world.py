@@ -9,7 +9,6 @@ import pytest
 pytest.importorskip("Box2D")
 
 from gymnasium.utils.env_checker import check_env  # noqa: E402
-
 from sasc.control import SharedControl  # noqa: E402
 from sasc.control.adapters import adapter_for  # noqa: E402
 from sasc.envs import box2d  # noqa: E402
