@@ -58,7 +58,7 @@ class ObstacleWorld:
 
 #: Gap world: two r = 2 m circles at x = 10 leaving a 3.2 m vertical gap around y = 8.5
 #: (the lower one sits in the ground, the upper one reaches above the screen).
-_GAP_Y, _GAP_R, _GAP = 8.5, 2.0, 3.2
+GAP_Y, _GAP_R, _GAP = 8.5, 2.0, 3.2
 #: The three worlds by key.
 WORLDS = {
     "open": ObstacleWorld("box2d-open"),
@@ -66,8 +66,8 @@ WORLDS = {
     "gap": ObstacleWorld(
         "box2d-gap",
         circles=(
-            ((10.0, _GAP_Y - _GAP / 2 - _GAP_R), _GAP_R),
-            ((10.0, _GAP_Y + _GAP / 2 + _GAP_R), _GAP_R),
+            ((10.0, GAP_Y - _GAP / 2 - _GAP_R), _GAP_R),
+            ((10.0, GAP_Y + _GAP / 2 + _GAP_R), _GAP_R),
         ),
     ),
 }
@@ -352,6 +352,7 @@ for _key, _id in ENV_IDS.items():
 __all__ = [
     "ENV_IDS",
     "FINISH_X",
+    "GAP_Y",
     "GROUND_Y",
     "START",
     "WORLDS",

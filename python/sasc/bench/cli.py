@@ -1,0 +1,77 @@
+"""``sasc bench safety``: the safety benchmark's command (a plugin of ``sasc.cli``)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+
+def _cmd_safety(args) -> int:
+    from sasc.bench import safety  # noqa: PLC0415 - lazy: fast --help
+    from sasc.bench.matrix import CONFIGS, OPERATORS, WORLDS  # noqa: PLC0415
+    from sasc.seeds import is_reporting  # noqa: PLC0415
+
+    quick = args.quick
+    worlds = args.worlds or list(safety.QUICK_WORLDS if quick else WORLDS)
+    operators = args.operators or list(safety.QUICK_OPERATORS if quick else OPERATORS)
+    configs = args.configs or list(CONFIGS)
+    episodes = args.episodes or (safety.QUICK_EPISODES if quick else safety.DEFAULT_EPISODES)
+    if is_reporting(args.seed):
+        print(
+            f"sasc bench safety: seed {args.seed} is a reporting seed: report its figures, "
+            "choose nothing on them (docs/evaluation.md)",
+            file=sys.stderr,
+        )
+    cells = safety.matrix(worlds, operators, configs, episodes, args.seed, args.il_policy)
+    t0 = time.perf_counter()
+    data = safety.run_bench(
+        args.out,
+        cells,
+        executor=args.executor,
+        workers=args.workers,
+        address=args.address,
+        progress=not args.no_progress,
+    )
+    unavailable = sum("unavailable" in c for c in data["cells"])
+    print(
+        f"{len(cells)} cells ({unavailable} unavailable) in {time.perf_counter() - t0:.0f} s: "
+        f"{args.out}/results.json, table.md, heatmap.png"
+    )
+    return 0
+
+
+def _positive_int(text: str) -> int:
+    from sasc.cli import _positive_int as check  # noqa: PLC0415 - the CLI's one check
+
+    return check(text)
+
+
+def register(subparsers) -> None:
+    """Adds ``sasc bench safety`` to the ``sasc`` command."""
+    from sasc.bench.matrix import CONFIGS, OPERATORS, WORLDS  # noqa: PLC0415
+
+    bench = subparsers.add_parser("bench", help="benchmarks (safety across worlds and operators)")
+    sub = bench.add_subparsers(dest="bench_command", metavar="{safety}")
+    sub.required = True
+    p = sub.add_parser(
+        "safety",
+        help="fly world x operator cells alone and under shared control",
+        description="Success, crash, timeout, intervention and crash attribution per "
+        "world x operator, alone and under each shared-control configuration "
+        "(docs/benchmark.md). Rerunning with the same --out resumes.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    p.add_argument("--out", required=True, help="output directory (created or resumed)")
+    p.add_argument("--seed", type=int, default=0, help="benchmark seed (development: < 100)")
+    p.add_argument("--executor", choices=("local", "ray"), default="local")
+    p.add_argument("--workers", type=_positive_int, default=None, help="local processes (cores)")
+    p.add_argument("--address", default=None, help="Ray cluster address (--executor ray)")
+    p.add_argument("--quick", action="store_true", help="a small matrix, 3 episodes per cell")
+    p.add_argument("--episodes", type=_positive_int, help="episodes per cell (10; quick 3)")
+    p.add_argument("--worlds", nargs="+", choices=list(WORLDS), help="worlds (all)")
+    p.add_argument("--operators", nargs="+", choices=list(OPERATORS), help="operators (all)")
+    p.add_argument("--configs", nargs="+", choices=list(CONFIGS), help="configurations (all)")
+    p.add_argument("--il-policy", default=None, help="a pi_il policy file: adds the pi_il row")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_safety)
