@@ -8,11 +8,15 @@ from typing import Any
 import numpy as np
 
 
+def _row(c: dict[str, Any]) -> str:
+    return f"{c['cell']['world']} / {c['cell']['operator']}"
+
+
 def _row_col(cells: list[dict[str, Any]]) -> tuple[list[str], list[str]]:
     rows, cols = [], []
     for c in cells:
         spec = c["cell"]
-        row = f"{spec['world']} / {spec['operator']}"
+        row = _row(c)
         if row not in rows:
             rows.append(row)
         if spec["column"] not in cols:
@@ -78,10 +82,7 @@ def heatmap(data: dict[str, Any], path: Path) -> Path:
     for c in cells:
         if "unavailable" in c:
             continue
-        spec = c["cell"]
-        grid[rows.index(f"{spec['world']} / {spec['operator']}"), cols.index(spec["column"])] = c[
-            "crash"
-        ]
+        grid[rows.index(_row(c)), cols.index(c["cell"]["column"])] = c["crash"]
     fig, ax = plt.subplots(figsize=(2.0 + 1.6 * len(cols), 1.0 + 0.22 * len(rows)))
     im = ax.imshow(grid, cmap="Reds", vmin=0.0, vmax=1.0, aspect="auto")
     ax.set_xticks(range(len(cols)), cols)

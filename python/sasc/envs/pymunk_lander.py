@@ -1,0 +1,379 @@
+"""The pymunk twin: the sasc lander and layouts on a second physics engine.
+
+:class:`PymunkLanderEnv` has :class:`sasc.envs.LanderEnv`'s interface (observation and
+action spaces, info keys, outcomes, reward, layouts read through
+:class:`sasc.envs.Layout`), with the lander rebuilt on pymunk (Chipmunk) instead of
+rapier: Gymnasium's hull polygon and densities, legs on pivot joints with rotary
+limits and a torque-capped motor, engine impulses at Gymnasium's points. It exists so
+that the autonomy's model, learnt on rapier, is tested on another engine
+(``sasc bench safety``). Agreement with rapier in free flight is measured in
+``tests/test_pymunk_twin.py`` and stated in docs/worlds.md.
+
+Importing this module registers ``sasc/PymunkLanderOpen-v0``,
+``sasc/PymunkLanderMovingObstacles-v0`` and ``sasc/PymunkLanderPassage-v0``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pymunk
+from gymnasium import spaces
+
+from sasc.envs.layout import Layout, resolve_layout
+from sasc.operators.base import engine_power
+
+FPS = 50
+DT = 1.0 / FPS
+#: Gymnasium's lander (gymnasium/envs/box2d/lunar_lander.py), as sasc-core's lander.rs.
+SCALE = 30.0
+MAIN_ENGINE_POWER = 13.0
+SIDE_ENGINE_POWER = 0.6
+INITIAL_RANDOM = 1000.0
+LANDER_POLY = ((-14, 17), (-17, 0), (-17, -10), (17, -10), (17, 0), (14, 17))
+LEG_AWAY, LEG_DOWN, LEG_W, LEG_H = 20.0, 18.0, 2.0, 8.0
+LEG_SPRING_TORQUE = 40.0
+SIDE_ENGINE_HEIGHT, SIDE_ENGINE_AWAY, MAIN_ENGINE_Y_LOCATION = 14.0, 12.0, 4.0
+HULL_DENSITY, LEG_DENSITY = 5.0, 1.0
+#: Relative leg angle the motors hold (Box2D limit 0.4 minus the 0.05 reference angle).
+LEG_REST_ANGLE = 0.35
+LEG_REFERENCE_ANGLE = 0.05
+#: Friction against the ground (friction 1): Box2D's sqrt(f_part * 0.1); pymunk multiplies.
+HULL_FRICTION, LEG_FRICTION = 0.1, math.sqrt(0.2 * 0.1)
+#: Distance (m) within which a part touches the ground (as sasc-core).
+TOUCH_TOLERANCE = 0.01
+#: The reward of sasc-core's env (RewardConfig defaults).
+PROGRESS, TILT, MAIN_FUEL, SIDE_FUEL, SUCCESS, CRASH = 100.0, 10.0, 0.3, 0.03, 100.0, -100.0
+_HULL = np.array(LANDER_POLY, dtype=float) / SCALE
+
+
+def _rot(a: float, p: tuple[float, float]) -> tuple[float, float]:
+    c, s = math.cos(a), math.sin(a)
+    return (c * p[0] - s * p[1], s * p[0] + c * p[1])
+
+
+def point_polygon_distance(p: np.ndarray, poly: np.ndarray) -> float:
+    """Distance from point ``p`` to a convex polygon (negative inside)."""
+    a, b = poly, np.roll(poly, -1, axis=0)
+    e, w = b - a, p - a
+    t = np.clip(np.sum(w * e, axis=1) / np.sum(e * e, axis=1), 0.0, 1.0)
+    d = np.sqrt(np.min(np.sum((w - t[:, None] * e) ** 2, axis=1)))
+    cross = e[:, 0] * w[:, 1] - e[:, 1] * w[:, 0]
+    inside = bool(np.all(cross >= 0.0) or np.all(cross <= 0.0))
+    return -float(d) if inside else float(d)
+
+
+class PymunkLander:
+    """Hull and legs in a pymunk space over flat ground.
+
+    Args:
+        ground_y: Ground height (m).
+        state: Initial hull state ``[x, y, theta, vx, vy, omega]`` of its centre of mass;
+            the legs rest against their limits and move rigidly with the hull.
+        gravity: Gravity (m/s^2, negative is down).
+    """
+
+    def __init__(self, ground_y: float, state: np.ndarray, gravity: float = -10.0) -> None:
+        self.space = pymunk.Space()
+        # Chipmunk moves bodies with the velocity of the previous step, Box2D (and
+        # rapier with one substep) with the new one. Gravity is applied as an impulse
+        # before each step, as the engines are, so it moves the body in the same step.
+        self.gravity = float(gravity)
+        self.space.iterations = 10
+        ground = pymunk.Segment(self.space.static_body, (-1e4, ground_y), (1e4, ground_y), 0.0)
+        ground.friction = 1.0
+        self.space.add(ground)
+        self.ground_y = ground_y
+        lander = pymunk.ShapeFilter(group=1)
+        x, y, th, vx, vy, om = (float(v) for v in state)
+        self.hull = pymunk.Body()
+        hull_shape = pymunk.Poly(self.hull, [tuple(p) for p in _HULL])
+        hull_shape.density, hull_shape.friction, hull_shape.filter = (
+            HULL_DENSITY,
+            HULL_FRICTION,
+            lander,
+        )
+        self.space.add(self.hull, hull_shape)
+        com = self.hull.center_of_gravity
+        c = _rot(th, (com.x, com.y))
+        origin = (x - c[0], y - c[1])
+        self.hull.position, self.hull.angle = origin, th
+        self.hull.velocity, self.hull.angular_velocity = (vx, vy), om
+        self.legs = []
+        # Gymnasium's leg i = +1 sits at -x (left), i = -1 at +x (right).
+        for i in (1.0, -1.0):
+            anchor = (i * LEG_AWAY / SCALE, LEG_DOWN / SCALE)
+            phi = th - i * LEG_REST_ANGLE
+            a = _rot(phi, anchor)
+            leg = pymunk.Body()
+            shape = pymunk.Poly.create_box(leg, (2 * LEG_W / SCALE, 2 * LEG_H / SCALE))
+            shape.density, shape.friction, shape.filter = LEG_DENSITY, LEG_FRICTION, lander
+            self.space.add(leg, shape)
+            leg.position, leg.angle = (origin[0] - a[0], origin[1] - a[1]), phi
+            r = (leg.position.x - x, leg.position.y - y)
+            leg.velocity, leg.angular_velocity = (vx - om * r[1], vy + om * r[0]), om
+            # Box2D's limits on (leg - hull - reference) angle: right [0.4, 0.9], left
+            # [-0.9, -0.4]; its motor drives w_leg - w_hull to 0.3 i (pymunk: to -rate).
+            lo, hi = (0.4, 0.9) if i < 0 else (-0.9, -0.4)
+            ref = i * LEG_REFERENCE_ANGLE
+            motor = pymunk.SimpleMotor(self.hull, leg, -0.3 * i)
+            motor.max_force = LEG_SPRING_TORQUE
+            self.space.add(
+                pymunk.PivotJoint(self.hull, leg, (0.0, 0.0), anchor),
+                pymunk.RotaryLimitJoint(self.hull, leg, lo + ref, hi + ref),
+                motor,
+            )
+            self.legs.append((leg, shape))
+
+    def state(self) -> np.ndarray:
+        """Hull state of its centre of mass."""
+        b = self.hull
+        p = b.local_to_world(b.center_of_gravity)
+        return np.array([p.x, p.y, b.angle, b.velocity.x, b.velocity.y, b.angular_velocity])
+
+    def hull_world(self) -> np.ndarray:
+        """Hull polygon in world coordinates (6, 2)."""
+        b = self.hull
+        return np.array([tuple(b.local_to_world(tuple(p))) for p in _HULL])
+
+    def legs_world(self) -> list[np.ndarray]:
+        """Leg box corners in world coordinates, [left, right]."""
+        return [
+            np.array([tuple(leg.local_to_world(v)) for v in s.get_vertices()])
+            for leg, s in self.legs
+        ]
+
+    def leg_contacts(self) -> tuple[bool, bool]:
+        """Whether each leg touches the ground."""
+        g = self.ground_y + TOUCH_TOLERANCE
+        left, right = (bool(np.any(c[:, 1] <= g)) for c in self.legs_world())
+        return left, right
+
+    def fire_engines(self, action: np.ndarray, dispersion: tuple[float, float]) -> np.ndarray:
+        """Gymnasium's continuous engine impulses for ``action`` (clipped); the applied
+        command ``[main power, signed side power]``."""
+        b = self.hull
+        pos, angle = b.position, b.angle
+        tip = (math.sin(angle), math.cos(angle))
+        side = (-tip[1], tip[0])
+        d0, d1 = dispersion
+        m_power, s_power = engine_power(float(action[0]), float(action[1]))
+        if m_power > 0.0:
+            ox = tip[0] * (MAIN_ENGINE_Y_LOCATION / SCALE + 2 * d0) + side[0] * d1
+            oy = -tip[1] * (MAIN_ENGINE_Y_LOCATION / SCALE + 2 * d0) - side[1] * d1
+            p = MAIN_ENGINE_POWER * m_power
+            b.apply_impulse_at_world_point((-ox * p, -oy * p), (pos.x + ox, pos.y + oy))
+        if s_power != 0.0:
+            direction = math.copysign(1.0, s_power)
+            lat = 3 * d1 + direction * SIDE_ENGINE_AWAY / SCALE
+            ox = tip[0] * d0 + side[0] * lat
+            oy = -tip[1] * d0 - side[1] * lat
+            point = (
+                pos.x + ox - tip[0] * 17 / SCALE,
+                pos.y + oy + tip[1] * SIDE_ENGINE_HEIGHT / SCALE,
+            )
+            p = SIDE_ENGINE_POWER * abs(s_power)
+            b.apply_impulse_at_world_point((-ox * p, -oy * p), point)
+        return np.array([m_power, s_power])
+
+    def push(self, force: tuple[float, float]) -> None:
+        """A force (N) at the hull's centre of mass for the next step."""
+        com = self.hull.local_to_world(self.hull.center_of_gravity)
+        self.hull.apply_impulse_at_world_point((force[0] * DT, force[1] * DT), com)
+
+    def step(self) -> None:
+        """Advances 1/50 s."""
+        for body in (self.hull, *(leg for leg, _ in self.legs)):
+            com = body.local_to_world(body.center_of_gravity)
+            body.apply_impulse_at_world_point((0.0, body.mass * self.gravity * DT), com)
+        self.space.step(DT)
+
+
+class PymunkLanderEnv(gym.Env):
+    r"""
+    ## Description
+
+    :class:`sasc.envs.LanderEnv` on pymunk: the same lander, layouts, spaces, info
+    keys, outcomes and reward. Random draws (start point, push, dispersion, obstacle
+    schedule) come from `self.np_random`, so a seed gives the same episode on every
+    run of this env, not the same one as on rapier.
+
+    ## Action Space, Observation Space, Rewards, Starting State, Episode End, Info
+
+    As :class:`sasc.envs.LanderEnv` (`reset(options={"initial_state": s})` included).
+
+    ## Arguments
+
+    * `layout`: preset name or :class:`sasc.envs.Layout`.
+    * `dispersion`: Gymnasium's random engine dispersion (default True).
+    """
+
+    metadata = {"render_modes": [], "render_fps": FPS}
+
+    def __init__(self, layout: str | Layout = "open", dispersion: bool = True) -> None:
+        self.layout = resolve_layout(layout)
+        self.layout_name = self.layout.name  # SharedControl's default model: rapier's
+        self.dispersion = bool(dispersion)
+        x0, x1, y0, y1 = self.layout.bounds
+        low = np.array([x0 - 20, y0 - 20, -3.1416, -1e4, -1e4, -1e4], dtype=np.float32)
+        high = np.array([x1 + 20, y1 + 20, 3.1416, 1e4, 1e4, 1e4], dtype=np.float32)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+        self.finish_x = float(self.layout.finish_x)
+        self._static = np.array(
+            [(*o.center, o.radius, 0.0, 0.0) for o in self.layout.obstacles], dtype=float
+        ).reshape(-1, 5)
+        self.lander: PymunkLander | None = None
+        self._done: str | None = None
+
+    # ------------------------------------------------------------------ episode
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        rng = self.np_random
+        lay = self.layout
+        self._t, self._done, self._moving, self._engine = 0.0, None, None, np.zeros(2)
+        self._spawn_timer = rng.uniform(*lay.spawner.delay) if lay.spawner else 0.0
+        initial = options.get("initial_state") if options else None
+        if initial is not None:
+            s = np.asarray(initial, dtype=float)
+            if s.shape != (6,) or not np.all(np.isfinite(s)):
+                raise ValueError(
+                    f"options['initial_state']: expected 6 finite floats, got {initial!r}"
+                )
+            self.lander = PymunkLander(lay.ground_y, s)
+            self._state = self.lander.state()
+        else:
+            x, y = rng.uniform(*lay.start.x), rng.uniform(*lay.start.y)
+            self.lander = PymunkLander(lay.ground_y, np.array([x, y, 0.0, 0.0, 0.0, 0.0]))
+            self.lander.push(tuple(rng.uniform(-INITIAL_RANDOM, INITIAL_RANDOM, 2)))
+            self.lander.step()  # Gymnasium's settling step under the random push
+            self._state = self.lander.state()
+        self._spawn_if_due()
+        self._prev_shaping = self._shaping(self._state)
+        return self._state.astype(np.float32), self._info()
+
+    def _shaping(self, s: np.ndarray) -> float:
+        span = self.finish_x - self.layout.bounds[0]
+        return -PROGRESS * (self.finish_x - s[0]) / span - TILT * abs(s[2])
+
+    def _spawn_if_due(self) -> None:
+        sp = self.layout.spawner
+        if sp is None or self._moving is not None or self._spawn_timer > 0.0:
+            return
+        rng = self.np_random
+        r, speed = rng.uniform(*sp.radius), rng.uniform(*sp.speed)
+        x0, x1, _, y1 = self.layout.bounds
+        y = float(np.clip(self._state[1], self.layout.ground_y + r, y1 - r))
+        x, vx = (x1 + r, -speed) if sp.side == "right" else (x0 - r, speed)
+        self._moving = np.array([x, y, r, vx, 0.0])
+
+    def _advance_obstacles(self) -> None:
+        m = self._moving
+        if m is not None:
+            m[0] += m[3] * DT
+            x0, x1 = self.layout.bounds[:2]
+            if m[0] + m[2] < x0 or m[0] - m[2] > x1:
+                self._moving = None
+                self._spawn_timer = self.np_random.uniform(*self.layout.spawner.delay)
+        else:
+            self._spawn_timer -= DT
+        self._spawn_if_due()
+
+    def obstacles(self) -> np.ndarray:
+        """Obstacles now, ``(k, 5)``: cx, cy, r, vx, vy."""
+        if self._moving is None:
+            return self._static.copy()
+        return np.vstack([self._static, self._moving[None, :]])
+
+    def _detect(self) -> str | None:
+        s, (x0, x1, y0, y1) = self._state, self.layout.bounds
+        hull, legs = self.lander.hull_world(), self.lander.legs_world()
+        for c in self.obstacles():
+            if any(point_polygon_distance(c[:2], part) <= c[2] for part in (hull, *legs)):
+                return "crash_obstacle"
+        if np.any(hull[:, 1] <= self.layout.ground_y + TOUCH_TOLERANCE):
+            return "crash_ground"
+        if s[0] >= self.finish_x:
+            return "success"
+        if s[0] < x0 or s[0] > x1 or s[1] < y0 or s[1] > y1:
+            return "out_of_bounds"
+        return None
+
+    def step(self, action: np.ndarray):
+        """Advances 1/50 s (as :meth:`sasc.envs.LanderEnv.step`)."""
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (2,) or not np.all(np.isfinite(a)):
+            raise ValueError(f"action: expected 2 finite numbers, got {action!r}")
+        if self.lander is None or self._done is not None:
+            from sasc.errors import StateError
+
+            raise StateError("step called before reset or after the episode ended")
+        d = self.np_random.uniform(-1.0, 1.0, 2) / SCALE  # always drawn, as sasc-core
+        disp = (float(d[0]), float(d[1])) if self.dispersion else (0.0, 0.0)
+        self._engine = self.lander.fire_engines(np.clip(a, -1.0, 1.0), disp)
+        self.lander.step()
+        self._t += DT
+        self._state = self.lander.state()
+        self._advance_obstacles()
+        outcome = self._detect()
+        shaping = self._shaping(self._state)
+        reward = shaping - self._prev_shaping - MAIN_FUEL * self._engine[0]
+        reward -= SIDE_FUEL * abs(self._engine[1])
+        self._prev_shaping = shaping
+        if outcome is not None:
+            reward = SUCCESS if outcome == "success" else CRASH
+        self._done = outcome
+        return (
+            self._state.astype(np.float32),
+            float(reward),
+            outcome is not None,
+            False,
+            self._info(),
+        )
+
+    def _info(self) -> dict[str, Any]:
+        obstacles = self.obstacles()
+        hull = self.lander.hull_world()
+        gaps = np.array([point_polygon_distance(c[:2], hull) - c[2] for c in obstacles])
+        nearest = obstacles[int(np.argmin(gaps))].copy() if len(gaps) else None
+        lay = self.layout
+        return {
+            "outcome": self._done,
+            "time": self._t,
+            "obstacles": obstacles,
+            "nearest_obstacle": nearest,
+            "clearance": float(gaps.min()) if len(gaps) else math.inf,
+            "leg_contacts": self.lander.leg_contacts(),
+            "engine": self._engine.copy(),
+            "safety_context": {
+                "ground_y": float(lay.ground_y),
+                "bounds": np.array(lay.bounds, dtype=float),
+                "obstacles": obstacles.copy(),
+            },
+            "finish_x": self.finish_x,
+            "layout": lay.name,
+        }
+
+
+#: Registered id per layout preset (as ``sasc.envs.ENV_IDS``).
+ENV_IDS = {
+    "open": "sasc/PymunkLanderOpen-v0",
+    "moving": "sasc/PymunkLanderMovingObstacles-v0",
+    "passage": "sasc/PymunkLanderPassage-v0",
+}
+#: Episode length of the registered ids (steps at 50 Hz), as the rapier ids.
+MAX_EPISODE_STEPS = 3000
+
+for _name, _id in ENV_IDS.items():
+    if _id not in gym.registry:
+        gym.register(
+            id=_id,
+            entry_point="sasc.envs.pymunk_lander:PymunkLanderEnv",
+            kwargs={"layout": _name},
+            max_episode_steps=MAX_EPISODE_STEPS,
+        )
+
+__all__ = ["ENV_IDS", "PymunkLander", "PymunkLanderEnv", "point_polygon_distance"]
