@@ -48,6 +48,16 @@ TOUCH_TOLERANCE = 0.01
 #: The reward of sasc-core's env (RewardConfig defaults).
 PROGRESS, TILT, MAIN_FUEL, SIDE_FUEL, SUCCESS, CRASH = 100.0, 10.0, 0.3, 0.03, 100.0, -100.0
 _HULL = np.array(LANDER_POLY, dtype=float) / SCALE
+_HULL_POINTS = [(float(x), float(y)) for x, y in _HULL]
+_LEG_POINTS = [
+    (sx * LEG_W / SCALE, sy * LEG_H / SCALE) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))
+]
+
+
+def _world(body: pymunk.Body, points: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """Body-local points in world coordinates."""
+    (x, y), c, s = body.position, math.cos(body.angle), math.sin(body.angle)
+    return [(x + c * px - s * py, y + s * px + c * py) for px, py in points]
 
 
 def _rot(a: float, p: tuple[float, float]) -> tuple[float, float]:
@@ -55,15 +65,28 @@ def _rot(a: float, p: tuple[float, float]) -> tuple[float, float]:
     return (c * p[0] - s * p[1], s * p[0] + c * p[1])
 
 
-def point_polygon_distance(p: np.ndarray, poly: np.ndarray) -> float:
-    """Distance from point ``p`` to a convex polygon (negative inside)."""
-    a, b = poly, np.roll(poly, -1, axis=0)
-    e, w = b - a, p - a
-    t = np.clip(np.sum(w * e, axis=1) / np.sum(e * e, axis=1), 0.0, 1.0)
-    d = np.sqrt(np.min(np.sum((w - t[:, None] * e) ** 2, axis=1)))
-    cross = e[:, 0] * w[:, 1] - e[:, 1] * w[:, 0]
-    inside = bool(np.all(cross >= 0.0) or np.all(cross <= 0.0))
-    return -float(d) if inside else float(d)
+def point_polygon_distance(p: tuple[float, float], poly: list[tuple[float, float]]) -> float:
+    """Distance from point ``p`` to a convex polygon (negative inside); plain floats
+    because the polygons have 4-6 vertices (numpy's per-call cost dominates)."""
+    px, py = p
+    best, inside_pos, inside_neg = math.inf, True, True
+    n = len(poly)
+    for i in range(n):
+        ax, ay = poly[i]
+        bx, by = poly[(i + 1) % n]
+        ex, ey, wx, wy = bx - ax, by - ay, px - ax, py - ay
+        t = min(1.0, max(0.0, (wx * ex + wy * ey) / (ex * ex + ey * ey)))
+        dx, dy = wx - t * ex, wy - t * ey
+        best = min(best, dx * dx + dy * dy)
+        cross = ex * wy - ey * wx
+        inside_pos &= cross >= 0.0
+        inside_neg &= cross <= 0.0
+    d = math.sqrt(best)
+    return -d if (inside_pos or inside_neg) else d
+
+
+#: Radius (m) around the hull's centre of mass that holds the hull and both legs.
+LANDER_REACH = 1.5
 
 
 class PymunkLander:
@@ -82,7 +105,7 @@ class PymunkLander:
         # rapier with one substep) with the new one. Gravity is applied as an impulse
         # before each step, as the engines are, so it moves the body in the same step.
         self.gravity = float(gravity)
-        self.space.iterations = 10
+        self.space.iterations = 40
         ground = pymunk.Segment(self.space.static_body, (-1e4, ground_y), (1e4, ground_y), 0.0)
         ground.friction = 1.0
         self.space.add(ground)
@@ -134,10 +157,9 @@ class PymunkLander:
         p = b.local_to_world(b.center_of_gravity)
         return np.array([p.x, p.y, b.angle, b.velocity.x, b.velocity.y, b.angular_velocity])
 
-    def hull_world(self) -> np.ndarray:
-        """Hull polygon in world coordinates (6, 2)."""
-        b = self.hull
-        return np.array([tuple(b.local_to_world(tuple(p))) for p in _HULL])
+    def hull_world(self) -> list[tuple[float, float]]:
+        """Hull polygon in world coordinates (6 points)."""
+        return _world(self.hull, _HULL_POINTS)
 
     def legs_world(self) -> list[np.ndarray]:
         """Leg box corners in world coordinates, [left, right]."""
@@ -149,7 +171,7 @@ class PymunkLander:
     def leg_contacts(self) -> tuple[bool, bool]:
         """Whether each leg touches the ground."""
         g = self.ground_y + TOUCH_TOLERANCE
-        left, right = (bool(np.any(c[:, 1] <= g)) for c in self.legs_world())
+        left, right = (any(y <= g for _, y in c) for c in self.legs_world())
         return left, right
 
     def fire_engines(self, action: np.ndarray, dispersion: tuple[float, float]) -> np.ndarray:
@@ -291,10 +313,12 @@ class PymunkLanderEnv(gym.Env):
     def _detect(self) -> str | None:
         s, (x0, x1, y0, y1) = self._state, self.layout.bounds
         hull, legs = self.lander.hull_world(), self.lander.legs_world()
-        for c in self.obstacles():
-            if any(point_polygon_distance(c[:2], part) <= c[2] for part in (hull, *legs)):
+        for cx, cy, r, _, _ in self.obstacles().tolist():
+            if math.hypot(cx - s[0], cy - s[1]) > r + LANDER_REACH:
+                continue  # nothing of the lander can reach it
+            if any(point_polygon_distance((cx, cy), part) <= r for part in (hull, *legs)):
                 return "crash_obstacle"
-        if np.any(hull[:, 1] <= self.layout.ground_y + TOUCH_TOLERANCE):
+        if any(y <= self.layout.ground_y + TOUCH_TOLERANCE for _, y in hull):
             return "crash_ground"
         if s[0] >= self.finish_x:
             return "success"
@@ -336,16 +360,25 @@ class PymunkLanderEnv(gym.Env):
 
     def _info(self) -> dict[str, Any]:
         obstacles = self.obstacles()
-        hull = self.lander.hull_world()
-        gaps = np.array([point_polygon_distance(c[:2], hull) - c[2] for c in obstacles])
-        nearest = obstacles[int(np.argmin(gaps))].copy() if len(gaps) else None
+        nearest, clearance = None, math.inf
+        if len(obstacles):
+            # The nearest by centre distance less radius, then its exact clearance.
+            s = self._state
+            k = int(
+                np.argmin(
+                    np.hypot(obstacles[:, 0] - s[0], obstacles[:, 1] - s[1]) - obstacles[:, 2]
+                )
+            )
+            nearest = obstacles[k].copy()
+            hull = self.lander.hull_world()
+            clearance = point_polygon_distance((nearest[0], nearest[1]), hull) - nearest[2]
         lay = self.layout
         return {
             "outcome": self._done,
             "time": self._t,
             "obstacles": obstacles,
             "nearest_obstacle": nearest,
-            "clearance": float(gaps.min()) if len(gaps) else math.inf,
+            "clearance": float(clearance),
             "leg_contacts": self.lander.leg_contacts(),
             "engine": self._engine.copy(),
             "safety_context": {

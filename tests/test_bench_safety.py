@@ -1,0 +1,72 @@
+"""sasc bench safety: crash attribution, a small cell flown for real, storage and resume."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from sasc.bench import episode, safety
+from sasc.bench.matrix import ALONE, CONFIGS
+from sasc.cli import main
+from sasc.errors import InvalidArgumentError
+
+
+def test_attribution_over_the_last_half_second():
+    n = int(episode.ATTRIBUTION_S / episode.DT)
+    assert episode.attribute(np.r_[np.full(100, 2), np.zeros(n)]) == "missed"
+    assert episode.attribute(np.r_[np.zeros(100), np.ones(n)]) == "missed"  # blocked
+    assert episode.attribute(np.r_[np.zeros(100), np.full(n, 2)]) == "autonomy_failed"
+    assert episode.attribute(np.r_[np.zeros(100), np.full(n - 1, 2), 0]) == "mixed"
+
+
+def test_matrix_skips_cells_that_do_not_apply_and_checks_its_arguments():
+    cells = safety.matrix(["open", "gym-lander"], ["population", "autonomy"], ["sasc"], 1, 0)
+    keys = {c.key for c in cells}
+    assert "open__population__alone" in keys and "open__autonomy__shared-sasc" in keys
+    assert "open__autonomy__alone" not in keys  # the autonomy flies only under shared control
+    assert not any(k.startswith("gym-lander__population") for k in keys)  # no finish line
+    with pytest.raises(InvalidArgumentError, match="worlds"):
+        safety.matrix(["mars"], ["pilot"], ["sasc"], 1, 0)
+    with pytest.raises(InvalidArgumentError, match="episodes"):
+        safety.matrix(["open"], ["pilot"], ["sasc"], 0, 0)
+
+
+def test_small_cell_runs_stores_and_resumes(tmp_path, monkeypatch):
+    cells = safety.matrix(["open"], ["pilot", "adversarial"], ["sasc"], 2, 0)
+    data = safety.run_bench(tmp_path, cells, executor="serial", progress=False)
+    by = {c["key"]: c for c in data["cells"]}
+    # The scripted pilot crosses the open world alone; the adversary dives into the ground.
+    assert by["open__pilot__alone"]["success"] == 1.0
+    assert by["open__adversarial__alone"]["crash_ground"] == 1.0
+    shared = by["open__adversarial__shared-sasc"]
+    assert shared["intervention"] > 0.5
+    assert sum(shared["attribution"].values()) == round(shared["crash"] * shared["n"])
+    for name in ("results.json", "table.md", "heatmap.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    assert "open / adversarial" in (tmp_path / "table.md").read_text()
+    # Resume: every cell is stored, so nothing is flown again.
+    monkeypatch.setattr(safety, "run_cell", lambda cell: pytest.fail("re-flown"))
+    again = safety.run_bench(tmp_path, cells, executor="serial", progress=False)
+    assert again["cells"] == data["cells"]
+
+
+def test_a_configuration_sharedcontrol_does_not_take_is_reported_unavailable(tmp_path, monkeypatch):
+    monkeypatch.setitem(CONFIGS, "bogus", {"no_such_option": 1.0})
+    cell = safety.Cell("open", "pilot", "shared:bogus", 1, 0)
+    result = safety.run_cell(cell)
+    assert "no_such_option" in result["unavailable"]
+    assert safety.run_cell(safety.Cell("open", "pilot", ALONE, 1, 0))["n"] == 1
+
+
+def test_cli(tmp_path):
+    out = tmp_path / "bench"
+    argv = ["bench", "safety", "--out", str(out), "--worlds", "open", "--operators",
+            "adversarial", "--configs", "sasc", "--episodes", "1", "--workers", "1",
+            "--no-progress"]  # fmt: skip
+    assert main(argv) == 0
+    cells = json.loads((out / "results.json").read_text())["cells"]
+    assert [c["key"] for c in cells] == [
+        "open__adversarial__alone",
+        "open__adversarial__shared-sasc",
+    ]
