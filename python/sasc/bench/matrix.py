@@ -90,8 +90,13 @@ def _gym_lander() -> gym.Env:
 
 
 def _scripted(env: gym.Env) -> Any:
+    """The scripted pilot, cruising through the gap where the layout has one."""
     from sasc.envs import ScriptedPilot
+    from sasc.envs.random_layouts import gap_centre
 
+    layout = getattr(env.unwrapped, "layout", None)
+    if layout is not None and len(layout.obstacles) == 2:
+        return ScriptedPilot(height=gap_centre(layout))
     return ScriptedPilot()
 
 

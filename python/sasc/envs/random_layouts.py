@@ -113,10 +113,23 @@ def random_layouts(n: int, seed: int) -> list[Layout]:
     return [random_layout(seed, i) for i in range(n)]
 
 
-def gap_width(layout: Layout) -> float:
-    """The vertical gap (m) between a random layout's two circles."""
+def _gap(layout: Layout) -> tuple[float, float]:
+    if len(layout.obstacles) != 2:
+        raise InvalidArgumentError(f"layout must have two circles, got {len(layout.obstacles)}")
     low, high = sorted(layout.obstacles, key=lambda o: o.center[1])
-    return high.center[1] - high.radius - (low.center[1] + low.radius)
+    return low.center[1] + low.radius, high.center[1] - high.radius
 
 
-__all__ = ["GAP_RANGE", "SPEED_RANGE", "gap_width", "random_layout", "random_layouts"]
+def gap_width(layout: Layout) -> float:
+    """The vertical gap (m) between a two-circle layout's circles."""
+    bottom, top = _gap(layout)
+    return top - bottom
+
+
+def gap_centre(layout: Layout) -> float:
+    """The height (m) of the middle of a two-circle layout's gap."""
+    bottom, top = _gap(layout)
+    return (bottom + top) / 2
+
+
+__all__ = ["GAP_RANGE", "SPEED_RANGE", "gap_centre", "gap_width", "random_layout", "random_layouts"]
