@@ -5,6 +5,7 @@ from __future__ import annotations
 import pygame
 import pytest
 from sasc.errors import InvalidArgumentError
+from sasc.human.devices import AxisMap
 from sasc.operators.human import HumanOperator, axes_to_action, keys_to_action
 
 
@@ -37,7 +38,8 @@ def test_synthetic_pygame_events_drive_the_command():
     assert op.command().tolist() == [-1.0, -1.0]
     op.handle_event(pygame.event.Event(pygame.KEYDOWN, key=pygame.K_ESCAPE))
     assert op.quit
-    pad = HumanOperator("gamepad", dominant="right")
+    # A pad SDL cannot map is read as a raw joystick, with the axes of its axis map.
+    pad = HumanOperator("gamepad", axis_map=AxisMap.for_hand("right", backend="joystick"))
     pad.handle_event(pygame.event.Event(pygame.JOYAXISMOTION, axis=3, value=-0.75, joy=0))
     pad.handle_event(pygame.event.Event(pygame.JOYAXISMOTION, axis=0, value=-1.0, joy=0))
     assert pad.command().tolist() == [0.5, -1.0]

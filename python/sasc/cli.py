@@ -45,6 +45,10 @@ def _option(text: str):
 
 
 def _cmd_study_run(args) -> int:
+    if getattr(args, "operator", "simulated") == "human":  # one person's session
+        from sasc.human.cli import run_human_study  # noqa: PLC0415
+
+        return run_human_study(args)
     from pathlib import Path  # noqa: PLC0415
 
     from sasc.analysis.report import write_report  # noqa: PLC0415 - lazy: fast --help
@@ -134,6 +138,9 @@ def _add_study(subparsers) -> None:
         help="option for the trial function (VALUE parsed as JSON if it can be); repeatable",
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
+    from sasc.human.cli import add_study_options  # noqa: PLC0415
+
+    add_study_options(run)
     try:  # the imitation options exist only where sasc.imitation (torch) is installed
         from sasc.imitation.cli import add_study_il_options  # noqa: PLC0415
     except ImportError:

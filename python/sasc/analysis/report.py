@@ -16,6 +16,7 @@ from sasc.analysis.tables import (
     table1,
     table2,
 )
+from sasc.study.outcomes import ABORTED, analysed_rows
 from sasc.study.storage import atomic_write_bytes, load_config, load_trials
 
 NA = "n/a"
@@ -313,6 +314,10 @@ def write_report(run_dir: str | Path) -> Path:
             )
             + "\n"
         )
+    kept = analysed_rows(rows)  # aborted trials are counted above, not analysed
+    n_aborted, rows = len(rows) - len(kept), kept
+    if n_aborted:
+        parts.append(f"{n_aborted} {ABORTED} trial(s) are left out of the statistics.\n")
     if not rows:
         parts.append("No trials are stored yet; nothing to analyse.\n")
     else:

@@ -1,0 +1,264 @@
+"""One trial flown by a person: ready screen, countdown, real-time flight, recording.
+
+:func:`fly_trial` shows the ready screen (task and controls) until any key or button,
+counts 3-2-1 with the lander frozen at its start state, then flies the env at its own
+rate (:data:`~sasc.operators.base.DT`, 50 FPS) with the HUD, and returns the outcome,
+the trajectory arrays of CONTRACTS.md and the trial's input log. Escape, closing the
+window, Ctrl-C, the gamepad's abort button and unplugging the pad end the flight as
+:data:`ABORTED`. The result screen comes after the caller has stored the trial
+(:func:`wait_for_input`), so nothing is lost if the window is closed there.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from sasc.human.clock import Clock
+from sasc.human.events import EventSource, InputLog, InterruptFlag
+from sasc.human.screens import Hud, ModeIndicator, Screen
+from sasc.operators.base import DT
+from sasc.operators.human import HumanOperator
+from sasc.operators.trial import MODE_CODES
+from sasc.study.outcomes import ABORTED, TIMEOUT
+
+#: Frames per second of the flight (the env's step rate).
+FPS = round(1.0 / DT)
+#: Seconds of the 3-2-1 countdown.
+COUNTDOWN_S = 3
+#: Frame rate of the text screens (they only wait for input).
+SCREEN_FPS = 30
+
+
+def now_iso() -> str:
+    """Wall-clock time now, UTC, ISO 8601 with milliseconds."""
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
+
+
+def is_start_input(event: Any) -> bool:
+    """Whether ``event`` is the "any key / button" that starts or continues."""
+    import pygame
+
+    return event.type in (pygame.KEYDOWN, pygame.JOYBUTTONDOWN, pygame.CONTROLLERBUTTONDOWN)
+
+
+@dataclass
+class TrialIO:
+    """The person's side of a trial: window, input, clock, Ctrl-C flag, operator."""
+
+    screen: Screen
+    events: EventSource
+    clock: Clock
+    interrupt: InterruptFlag
+    operator: HumanOperator
+    log: InputLog = field(default_factory=InputLog)
+    #: Flight time of the step events arrive in (negative before the flight).
+    t_flight: float = 0.0
+    step: int = 0
+
+    def poll(self, phase: str) -> list[Any]:
+        """This frame's events: logged, fed to the operator; Ctrl-C becomes an abort."""
+        evs = self.events.get(phase)
+        for e in evs:
+            self.log.add(e, self.t_flight, self.step, phase)
+            self.operator.handle_event(e)
+        reason = self.interrupt.take()
+        if reason is not None:
+            self.operator.abort_reason = self.operator.abort_reason or reason
+        return evs
+
+
+def wait_for_input(io: TrialIO, phase: str, draw: Callable[[], None]) -> str | None:
+    """Show ``draw`` until any key or button; return ``None``, or the abort reason
+    when the person quit instead (Escape, window close, Ctrl-C, abort button).
+
+    The screen is static: it is redrawn only after events (e.g. the window was exposed).
+    """
+    io.operator.abort_reason = None
+    evs: list[Any] = [None]
+    while True:
+        if evs:
+            draw()
+        evs = io.poll(phase)
+        if io.operator.abort_reason is not None:
+            return io.operator.abort_reason
+        if any(is_start_input(e) for e in evs):
+            return None
+        io.clock.tick(SCREEN_FPS)
+
+
+@dataclass
+class FlightResult:
+    """What :func:`fly_trial` returns.
+
+    Attributes:
+        outcome: env outcome, ``"timeout"``, or ``"aborted"``; ``None`` when the person
+            quit at the ready screen (nothing was flown: store nothing).
+        abort_reason: why it was aborted, else ``None``.
+        trajectory: CONTRACTS.md arrays plus ``clearance`` (T+1,).
+        frame_times_ms: wall time of each flight frame.
+        wall_clock: ISO timestamps of the trial's screens.
+    """
+
+    outcome: str | None
+    abort_reason: str | None
+    trajectory: dict[str, np.ndarray] | None
+    frame_times_ms: list[float]
+    wall_clock: dict[str, str]
+
+
+def _trajectory(rec: dict[str, list], n: int) -> dict[str, np.ndarray]:
+    kmax = max((o.shape[0] for o in rec["obstacles"]), default=0)
+    obs = np.full((n + 1, kmax, 5), np.nan)
+    for i, o in enumerate(rec["obstacles"]):
+        obs[i, : o.shape[0]] = o
+    return {
+        "t": np.asarray(rec["t"], dtype=np.float64),
+        "states": np.asarray(rec["states"], dtype=np.float64).reshape(n + 1, 6),
+        "u_h": np.asarray(rec["u_h"], dtype=np.float64).reshape(n, 2),
+        "u_a": np.asarray(rec["u_a"], dtype=np.float64).reshape(n, 2),
+        "u": np.asarray(rec["u"], dtype=np.float64).reshape(n, 2),
+        "mode": np.asarray(rec["mode"], dtype=np.int8).reshape(n),
+        "obstacles": obs,
+        "clearance": np.asarray(rec["clearance"], dtype=np.float64),
+    }
+
+
+def _obstacles(info: dict[str, Any]) -> np.ndarray:
+    return np.asarray(info.get("obstacles", np.zeros((0, 5))), dtype=np.float64).reshape(-1, 5)
+
+
+@dataclass(frozen=True)
+class TrialView:
+    """How the trial is presented: names on the screens, indicator on or off."""
+
+    env_name: str
+    paradigm: str
+    label: str
+    controls: list[str]
+    show_mode: bool = True
+
+
+def fly_trial(env: Any, io: TrialIO, seed: int, max_time_s: float, view: TrialView) -> FlightResult:
+    """Fly one trial of ``env`` (a sasc env, ``render_mode="rgb_array"``, optionally
+    under ``SharedControl``) with the ready screen, countdown and HUD.
+
+    Args:
+        env: The env.
+        io: Window, input, clock and operator.
+        seed: Episode seed (the same start as the simulated study's trial).
+        max_time_s: Time limit (s); the trial ends as ``"timeout"`` after it.
+        view: Names and options of the screens.
+
+    Returns:
+        A :class:`FlightResult`.
+    """
+    from sasc.human.screens import TASK_LINES
+
+    if not (math.isfinite(max_time_s) and max_time_s > 0):
+        raise ValueError(f"max_time_s must be finite and > 0, got {max_time_s}")
+    max_steps = max(1, int(math.ceil(max_time_s / DT - 1e-9)))
+    wall = {"ready_shown": now_iso()}
+    obs, info = env.reset(seed=int(seed))
+    io.operator.reset(info)
+    frame0 = env.render()
+    shared = view.paradigm == "shared"
+    hud_mode = "accepted" if (shared and view.show_mode) else None
+    io.t_flight, io.step = -float(COUNTDOWN_S), 0
+
+    def hud(t: float, mode: str | None) -> Hud:
+        par = view.paradigm if view.show_mode else ""
+        return Hud(t, max_time_s, view.env_name, par, mode, view.label)
+
+    def ready() -> None:
+        io.screen.draw_world(frame0)
+        io.screen.draw_hud(hud(0.0, hud_mode))
+        io.screen.draw_panel(
+            view.label,
+            [*TASK_LINES, "", "Controls:", *view.controls],
+            footer="Press any key / button to start",
+        )
+
+    reason = wait_for_input(io, "ready", ready)
+    if reason is not None:
+        return FlightResult(None, reason, None, [], wall)
+
+    # Countdown with the lander frozen at its start; held keys are already tracked.
+    wall["countdown_start"] = now_iso()
+    io.operator.abort_reason = None
+    t0 = io.clock.now()
+    shown = ""
+    while (left := COUNTDOWN_S - (io.clock.now() - t0)) > 1e-9:
+        io.t_flight = -left
+        if (digit := str(math.ceil(left - 1e-9))) != shown:  # redraw once per second
+            io.screen.draw_world(frame0)
+            io.screen.draw_hud(hud(0.0, hud_mode))
+            io.screen.draw_panel(view.label, [], big=digit)
+            shown = digit
+        io.poll("countdown")
+        if io.operator.abort_reason is not None:
+            break
+        io.clock.tick(FPS)
+
+    rec: dict[str, list] = {k: [] for k in ("t", "states", "u_h", "u_a", "u", "mode")}
+    rec["states"].append(np.asarray(obs, dtype=np.float64))
+    rec["t"].append(0.0)
+    rec["obstacles"] = [_obstacles(info)]
+    rec["clearance"] = [float(info.get("clearance", math.inf))]
+    indicator = ModeIndicator()
+    frame_ms: list[float] = []
+    outcome = None
+    n = 0
+    wall["flight_start"] = now_iso()
+    for k in range(max_steps):
+        if io.operator.abort_reason is not None:
+            break
+        io.t_flight, io.step = k * DT, k
+        io.poll("flight")
+        if io.operator.abort_reason is not None:
+            break
+        a = io.operator.command()
+        obs, _, terminated, truncated, info = env.step(a)
+        n = k + 1
+        rec["u_h"].append(a)
+        rec["u"].append(np.asarray(info.get("u", np.clip(a, -1, 1)), dtype=np.float64))
+        u_a = info.get("u_a")
+        rec["u_a"].append(np.full(2, np.nan) if u_a is None else np.asarray(u_a, dtype=float))
+        mode = str(info.get("mode", "accepted"))
+        rec["mode"].append(MODE_CODES[mode])
+        t = float(info.get("time", n * DT))
+        rec["t"].append(t)
+        rec["states"].append(np.asarray(obs, dtype=np.float64))
+        rec["obstacles"].append(_obstacles(info))
+        rec["clearance"].append(float(info.get("clearance", math.inf)))
+        shown = indicator.update(mode, t) if hud_mode is not None else None
+        io.screen.draw_flight(env.render(), hud(t, shown))
+        frame_ms.append(io.clock.tick(FPS))
+        if terminated or truncated:
+            outcome = info.get("outcome")
+            break
+    wall["flight_end"] = now_iso()
+    reason = io.operator.abort_reason
+    if reason is not None:
+        outcome = ABORTED
+    elif outcome is None:
+        outcome = TIMEOUT
+    return FlightResult(outcome, reason, _trajectory(rec, n), frame_ms, wall)
+
+
+__all__ = [
+    "COUNTDOWN_S",
+    "FPS",
+    "FlightResult",
+    "TrialIO",
+    "TrialView",
+    "fly_trial",
+    "is_start_input",
+    "now_iso",
+    "wait_for_input",
+]

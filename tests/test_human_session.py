@@ -1,0 +1,151 @@
+"""A person's session, driven by scripted input without a display: the protocol's
+trials in the group's order, every trial stored in the study's run-directory format,
+abort (Escape, Ctrl-C, window close) stored as aborted and resumable."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+
+import pygame
+import pytest
+from sasc.analysis.report import write_report
+from sasc.human.clock import SimulatedClock
+from sasc.human.events import ABORT_INTERRUPT, InterruptFlag, ScriptedEvents
+from sasc.human.flight import TrialIO
+from sasc.human.screens import Screen
+from sasc.human.session import events_path, human_study_config, run_session
+from sasc.operators.human import ABORT_KEY, ABORT_WINDOW, HumanOperator
+from sasc.study.outcomes import ABORTED, analysed_rows
+from sasc.study.protocol import build_protocol
+from sasc.study.runner import TrialFunctionError, run_study
+from sasc.study.storage import TRAJECTORY_KEYS, load_trajectory, load_trials
+
+KEY = pygame.KEYDOWN
+# 2 participants x 1 env x 2 paradigms x 1 trial; 1.5 s trials keep the test fast.
+CONFIG = human_study_config(2, 1, ("passage",), seed=0, max_time_s=1.5)
+
+
+def key(k):
+    return pygame.event.Event(KEY, key=k)
+
+
+def script_with(flight_events=None):
+    """Press a key on every waiting screen; hold Up from the first flight frame."""
+    flight_events = flight_events or {}
+
+    def script(phase, n):
+        if phase in ("ready", "result", "break") and n == 1:
+            return [key(pygame.K_SPACE)]
+        if phase == "flight":
+            return ([key(pygame.K_UP)] if n == 0 else []) + flight_events.get(n, [])
+        return []
+
+    return script
+
+
+def make_io(script):
+    pygame.init()
+    return TrialIO(
+        Screen("test"), ScriptedEvents(script), SimulatedClock(), InterruptFlag(), HumanOperator()
+    )
+
+
+def test_two_trial_session_stores_the_protocol_in_the_study_format(tmp_path):
+    io = make_io(script_with())
+    r = run_session(tmp_path, CONFIG, 0, io)
+    plan = build_protocol(2, 1, ("passage",), 0).participants[0]
+    assert (r.n_run, r.n_before, r.stopped, r.next_trial) == (2, 0, None, None)
+    assert io.events.phases == ["ready", "countdown", "flight", "result", "break"] + [
+        "ready",
+        "countdown",
+        "flight",
+        "result",
+    ]
+    rows = load_trials(tmp_path)
+    # The group decides the order: A flies user-only first, B shared first.
+    assert [row["paradigm"] for row in rows] == list(plan.paradigm_order)
+    assert [row["seed"] for row in rows] == [t.seed for t in plan.trials]
+    for row in rows:
+        traj = load_trajectory(tmp_path, row["trial_id"])
+        assert set(TRAJECTORY_KEYS) <= set(traj)
+        assert traj["states"].shape == (row["n_steps"] + 1, 6)
+        log = json.loads(events_path(tmp_path, row["trial_id"]).read_text())
+        assert log["participant_id"] == "P00" and log["device"] == {"kind": "keyboard"}
+        assert len(log["frame_times_ms"]) == row["n_steps"]
+        assert {"ready_shown", "flight_start", "flight_end"} <= set(log["wall_clock"])
+        assert log["software"]["sasc"] and log["software"]["sdl"]
+        up = [e for e in log["events"] if e.get("key_name") == "up"]
+        assert up and up[0]["t"] == 0.0 and up[0]["phase"] == "flight"
+    shared = next(row for row in rows if row["paradigm"] == "shared")
+    assert shared["frac_accepted"] < 1.0  # full throttle up: the partner intervenes
+    assert (tmp_path / "operators" / "p00.json").exists()
+    assert "Trials stored: 2 of 4" in write_report(tmp_path).read_text()
+
+
+def test_closing_the_window_in_flight_aborts_and_stores_the_trial(tmp_path):
+    events = {3: [pygame.event.Event(pygame.QUIT)]}
+    r = run_session(tmp_path, CONFIG, 1, make_io(script_with(events)))
+    assert r.stopped == ABORT_WINDOW
+    (row,) = load_trials(tmp_path)
+    assert (row["outcome"], row["n_steps"]) == (ABORTED, 3)
+
+
+def test_abort_is_stored_and_the_session_resumes_at_the_next_trial(tmp_path):
+    reason = ABORT_KEY
+    r = run_session(tmp_path, CONFIG, 1, make_io(script_with({10: [key(pygame.K_ESCAPE)]})))
+    assert r.n_run == 1 and r.stopped == reason
+    (row,) = load_trials(tmp_path)
+    assert (row["outcome"], row["success"], row["n_steps"]) == (ABORTED, 0, 10)
+    assert json.loads(events_path(tmp_path, row["trial_id"]).read_text())["abort_reason"] == reason
+    assert r.next_trial != row["trial_id"]
+
+    again = run_session(tmp_path, CONFIG, 1, make_io(script_with()))
+    assert (again.n_before, again.n_run, again.stopped) == (1, 1, None)
+    rows = load_trials(tmp_path)
+    assert [x["trial_id"] for x in rows] == [row["trial_id"], r.next_trial]
+    assert [x["outcome"] for x in analysed_rows(rows)] == [rows[1]["outcome"]]
+    report = write_report(tmp_path).read_text()
+    assert "1 aborted trial(s) are left out of the statistics" in report
+
+
+def test_ctrl_c_aborts_the_trial(tmp_path):
+    def sigint():
+        os.kill(os.getpid(), signal.SIGINT)
+        return []
+
+    def script(phase, n):
+        if phase == "flight" and n == 5:
+            return sigint()
+        return script_with()(phase, n)
+
+    r = run_session(tmp_path, CONFIG, 0, make_io(script))
+    assert r.stopped == ABORT_INTERRUPT
+    (row,) = load_trials(tmp_path)
+    assert row["outcome"] == ABORTED and row["n_steps"] == 5
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_closing_the_window_at_the_ready_screen_stores_nothing(tmp_path):
+    io = make_io(lambda phase, n: [pygame.event.Event(pygame.QUIT)] if phase == "ready" else [])
+    r = run_session(tmp_path, CONFIG, 0, io)
+    assert (r.n_run, r.stopped, io.events.phases) == (0, ABORT_WINDOW, ["ready"])
+    assert load_trials(tmp_path) == []
+
+
+def test_training_block_is_stored_apart_from_the_protocol(tmp_path):
+    config = human_study_config(2, 1, ("open",), seed=0, max_time_s=0.5, training_trials=1)
+    r = run_session(tmp_path, config, 0, make_io(script_with()))
+    assert r.n_run == 2
+    assert sorted(p.name for p in (tmp_path / "training").iterdir()) == [
+        "p00-training-00.events.json",
+        "p00-training-00.npz",
+    ]
+    assert len(load_trials(tmp_path)) == 2
+
+
+def test_a_human_study_refuses_to_run_without_a_person(tmp_path):
+    run_session(tmp_path, CONFIG, 0, make_io(lambda p, n: [pygame.event.Event(pygame.QUIT)]))
+    with pytest.raises(TrialFunctionError, match="--operator human --participant"):
+        run_study(tmp_path, None, executor="serial", progress=False)
