@@ -21,7 +21,7 @@ from typing import Any
 
 from sasc.errors import InvalidArgumentError
 
-#: Logical input -> the keys bound to it (pygame key names, as ``pygame.key.key_code``).
+#: Logical input -> the keys bound to it (pygame key names: ``pygame.K_<name>``).
 KEY_BINDINGS: dict[str, tuple[str, ...]] = {
     "up": ("up", "w"),
     "left": ("left", "a"),
@@ -58,7 +58,11 @@ def key_codes() -> dict[int, str]:
     """pygame key code -> logical input name (needs pygame)."""
     import pygame
 
-    return {pygame.key.key_code(k): name for name, keys in KEY_BINDINGS.items() for k in keys}
+    # pygame's constants (K_UP, K_w, ...) need no initialised display, unlike key_code().
+    def code(k: str) -> int:
+        return getattr(pygame, f"K_{k if len(k) == 1 else k.upper()}")
+
+    return {code(k): name for name, keys in KEY_BINDINGS.items() for k in keys}
 
 
 @dataclass(frozen=True)
