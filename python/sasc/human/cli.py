@@ -144,6 +144,9 @@ def run_human_study(args: argparse.Namespace) -> int:
     if r.stopped is None:
         print(f"session complete. Analyse with: sasc study report {args.out}")
         return 0
+    if r.next_trial is None:
+        print(f"stopped ({r.stopped}) after the last trial; the session is complete.")
+        return 0
     print(f"stopped ({r.stopped}); the same command resumes at {r.next_trial}.")
     return EXIT_STOPPED
 
@@ -154,7 +157,7 @@ def fly_once(args: argparse.Namespace) -> int:
 
     from sasc.human.flight import TrialView, fly_trial, wait_for_input
     from sasc.human.screens import OUTCOME_TEXT
-    from sasc.human.session import _controls_lines, env_display_name
+    from sasc.human.session import CLOSE_NOW, controls_lines, env_display_name
     from sasc.operators.trial import make_env
 
     paradigm = "shared" if args.shared else "user"
@@ -164,13 +167,13 @@ def fly_once(args: argparse.Namespace) -> int:
         env_display_name(args.env),
         paradigm,
         "Practice flight",
-        _controls_lines(io.operator),
+        controls_lines(io.operator),
         show_mode=not args.no_mode_indicator,
     )
     try:
         with io.interrupt:
             r = fly_trial(env, io, args.seed, args.max_time, view)
-            if r.outcome is not None:
+            if r.outcome is not None and r.abort_reason not in CLOSE_NOW:
                 text = OUTCOME_TEXT.get(r.outcome, r.outcome)
                 reason = [f"Reason: {r.abort_reason}"] if r.abort_reason else []
                 wait_for_input(

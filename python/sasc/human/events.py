@@ -96,17 +96,14 @@ class InputLog:
 def _SKIPPED_TYPES() -> frozenset[int]:  # noqa: N802 - a constant needing pygame
     import pygame
 
-    return frozenset(
-        {
-            pygame.MOUSEMOTION,
-            pygame.WINDOWMOVED,
-            pygame.ACTIVEEVENT,
-            pygame.VIDEOEXPOSE,
-            pygame.WINDOWEXPOSED,
-            pygame.AUDIODEVICEADDED,
-            pygame.TEXTINPUT,
-        }
-    )
+    # Window bookkeeping and pointer noise; focus changes and input stay in the log.
+    names = (
+        "MOUSEMOTION", "ACTIVEEVENT", "VIDEOEXPOSE", "VIDEORESIZE", "TEXTINPUT",
+        "TEXTEDITING", "AUDIODEVICEADDED", "AUDIODEVICEREMOVED", "WINDOWSHOWN",
+        "WINDOWHIDDEN", "WINDOWEXPOSED", "WINDOWMOVED", "WINDOWENTER", "WINDOWLEAVE",
+        "WINDOWSIZECHANGED", "WINDOWRESIZED", "WINDOWTAKEFOCUS", "WINDOWDISPLAYCHANGED",
+    )  # fmt: skip
+    return frozenset(getattr(pygame, n) for n in names if hasattr(pygame, n))
 
 
 class InterruptFlag:

@@ -31,6 +31,9 @@ from sasc.study.outcomes import ABORTED, TIMEOUT
 FPS = round(1.0 / DT)
 #: Seconds of the 3-2-1 countdown.
 COUNTDOWN_S = 3
+#: Most env steps one frame may take to catch up with the wall clock (below 10 FPS of
+#: drawing the flight itself slows down rather than jump).
+MAX_CATCHUP_STEPS = 5
 #: Frame rate of the text screens (they only wait for input).
 SCREEN_FPS = 30
 
@@ -102,6 +105,7 @@ class FlightResult:
         abort_reason: why it was aborted, else ``None``.
         trajectory: CONTRACTS.md arrays plus ``clearance`` (T+1,).
         frame_times_ms: wall time of each flight frame.
+        steps_per_frame: env steps of each frame (1 unless a slow frame was caught up).
         wall_clock: ISO timestamps of the trial's screens.
     """
 
@@ -109,24 +113,56 @@ class FlightResult:
     abort_reason: str | None
     trajectory: dict[str, np.ndarray] | None
     frame_times_ms: list[float]
+    steps_per_frame: list[int]
     wall_clock: dict[str, str]
 
 
-def _trajectory(rec: dict[str, list], n: int) -> dict[str, np.ndarray]:
-    kmax = max((o.shape[0] for o in rec["obstacles"]), default=0)
-    obs = np.full((n + 1, kmax, 5), np.nan)
-    for i, o in enumerate(rec["obstacles"]):
-        obs[i, : o.shape[0]] = o
-    return {
-        "t": np.asarray(rec["t"], dtype=np.float64),
-        "states": np.asarray(rec["states"], dtype=np.float64).reshape(n + 1, 6),
-        "u_h": np.asarray(rec["u_h"], dtype=np.float64).reshape(n, 2),
-        "u_a": np.asarray(rec["u_a"], dtype=np.float64).reshape(n, 2),
-        "u": np.asarray(rec["u"], dtype=np.float64).reshape(n, 2),
-        "mode": np.asarray(rec["mode"], dtype=np.int8).reshape(n),
-        "obstacles": obs,
-        "clearance": np.asarray(rec["clearance"], dtype=np.float64),
-    }
+class _Recording:
+    """The trajectory of one flight, step by step (CONTRACTS.md arrays + clearance)."""
+
+    def __init__(self, obs: np.ndarray, info: dict[str, Any]) -> None:
+        self.n = 0
+        self.t = [0.0]
+        self.states = [np.asarray(obs, dtype=np.float64)]
+        self.u_h: list[np.ndarray] = []
+        self.u_a: list[np.ndarray] = []
+        self.u: list[np.ndarray] = []
+        self.mode: list[int] = []
+        self.obstacles = [_obstacles(info)]
+        self.clearance = [float(info.get("clearance", math.inf))]
+
+    def add(self, a: np.ndarray, obs: np.ndarray, info: dict[str, Any]) -> str:
+        """Record one step (command ``a``, the env's reply); return its mode."""
+        self.n += 1
+        self.u_h.append(np.asarray(a, dtype=np.float64))
+        self.u.append(np.asarray(info.get("u", np.clip(a, -1.0, 1.0)), dtype=np.float64))
+        u_a = info.get("u_a")
+        self.u_a.append(np.full(2, np.nan) if u_a is None else np.asarray(u_a, dtype=np.float64))
+        mode = str(info.get("mode", "accepted"))
+        self.mode.append(MODE_CODES[mode])
+        self.t.append(float(info.get("time", self.n * DT)))
+        self.states.append(np.asarray(obs, dtype=np.float64))
+        self.obstacles.append(_obstacles(info))
+        self.clearance.append(float(info.get("clearance", math.inf)))
+        return mode
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The recorded arrays; obstacles NaN-padded to the most seen at once."""
+        n = self.n
+        kmax = max(o.shape[0] for o in self.obstacles)
+        obs = np.full((n + 1, kmax, 5), np.nan)
+        for i, o in enumerate(self.obstacles):
+            obs[i, : o.shape[0]] = o
+        return {
+            "t": np.asarray(self.t, dtype=np.float64),
+            "states": np.asarray(self.states, dtype=np.float64).reshape(n + 1, 6),
+            "u_h": np.asarray(self.u_h, dtype=np.float64).reshape(n, 2),
+            "u_a": np.asarray(self.u_a, dtype=np.float64).reshape(n, 2),
+            "u": np.asarray(self.u, dtype=np.float64).reshape(n, 2),
+            "mode": np.asarray(self.mode, dtype=np.int8).reshape(n),
+            "obstacles": obs,
+            "clearance": np.asarray(self.clearance, dtype=np.float64),
+        }
 
 
 def _obstacles(info: dict[str, Any]) -> np.ndarray:
@@ -186,7 +222,7 @@ def fly_trial(env: Any, io: TrialIO, seed: int, max_time_s: float, view: TrialVi
 
     reason = wait_for_input(io, "ready", ready)
     if reason is not None:
-        return FlightResult(None, reason, None, [], wall)
+        return FlightResult(None, reason, None, [], [], wall)
 
     # Countdown with the lander frozen at its start; held keys are already tracked.
     wall["countdown_start"] = now_iso()
@@ -205,42 +241,34 @@ def fly_trial(env: Any, io: TrialIO, seed: int, max_time_s: float, view: TrialVi
             break
         io.clock.tick(FPS)
 
-    rec: dict[str, list] = {k: [] for k in ("t", "states", "u_h", "u_a", "u", "mode")}
-    rec["states"].append(np.asarray(obs, dtype=np.float64))
-    rec["t"].append(0.0)
-    rec["obstacles"] = [_obstacles(info)]
-    rec["clearance"] = [float(info.get("clearance", math.inf))]
+    rec = _Recording(obs, info)
     indicator = ModeIndicator()
     frame_ms: list[float] = []
+    steps_per_frame: list[int] = []
     outcome = None
-    n = 0
     wall["flight_start"] = now_iso()
-    for k in range(max_steps):
-        if io.operator.abort_reason is not None:
-            break
-        io.t_flight, io.step = k * DT, k
+    t_start = io.clock.now()
+    while rec.n < max_steps and io.operator.abort_reason is None:
+        io.t_flight, io.step = rec.n * DT, rec.n
         io.poll("flight")
         if io.operator.abort_reason is not None:
             break
+        # Real time: step as often as the wall clock demands (a slow frame is caught
+        # up with the input held, up to MAX_CATCHUP_STEPS), then draw once.
+        due = int((io.clock.now() - t_start) / DT + 1e-6) + 1
+        n_steps = min(max(due - rec.n, 1), MAX_CATCHUP_STEPS, max_steps - rec.n)
         a = io.operator.command()
-        obs, _, terminated, truncated, info = env.step(a)
-        n = k + 1
-        rec["u_h"].append(a)
-        rec["u"].append(np.asarray(info.get("u", np.clip(a, -1, 1)), dtype=np.float64))
-        u_a = info.get("u_a")
-        rec["u_a"].append(np.full(2, np.nan) if u_a is None else np.asarray(u_a, dtype=float))
-        mode = str(info.get("mode", "accepted"))
-        rec["mode"].append(MODE_CODES[mode])
-        t = float(info.get("time", n * DT))
-        rec["t"].append(t)
-        rec["states"].append(np.asarray(obs, dtype=np.float64))
-        rec["obstacles"].append(_obstacles(info))
-        rec["clearance"].append(float(info.get("clearance", math.inf)))
-        shown = indicator.update(mode, t) if hud_mode is not None else None
-        io.screen.draw_flight(env.render(), hud(t, shown))
+        for _ in range(n_steps):
+            obs, _, terminated, truncated, info = env.step(a)
+            mode = rec.add(a, obs, info)
+            shown = indicator.update(mode, rec.t[-1]) if hud_mode is not None else None
+            if terminated or truncated:
+                outcome = info.get("outcome")
+                break
+        io.screen.draw_flight(env.render(), hud(rec.t[-1], shown))
         frame_ms.append(io.clock.tick(FPS))
-        if terminated or truncated:
-            outcome = info.get("outcome")
+        steps_per_frame.append(n_steps)
+        if outcome is not None:
             break
     wall["flight_end"] = now_iso()
     reason = io.operator.abort_reason
@@ -248,7 +276,7 @@ def fly_trial(env: Any, io: TrialIO, seed: int, max_time_s: float, view: TrialVi
         outcome = ABORTED
     elif outcome is None:
         outcome = TIMEOUT
-    return FlightResult(outcome, reason, _trajectory(rec, n), frame_ms, wall)
+    return FlightResult(outcome, reason, rec.arrays(), frame_ms, steps_per_frame, wall)
 
 
 __all__ = [

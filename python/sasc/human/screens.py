@@ -186,21 +186,22 @@ class Screen:
         if self.surface is None:
             self.ensure_size(800, 400 + HUD_HEIGHT)
         w, h = self.surface.get_size()
-        if self._panel is None or self._panel.get_size() != (w - 80, h - 60):
-            self._panel = pygame.Surface((w - 80, h - 60), pygame.SRCALPHA)
+        size = (w - 80, h - HUD_HEIGHT - 16)  # below the HUD, which stays readable
+        if self._panel is None or self._panel.get_size() != size:
+            self._panel = pygame.Surface(size, pygame.SRCALPHA)
             self._panel.fill((*PANEL, 225))
-        self.surface.blit(self._panel, (40, 30))
-        cx, y = w // 2, 50
+        self.surface.blit(self._panel, (40, HUD_HEIGHT + 8))
+        cx, y = w // 2, HUD_HEIGHT + 16
         self._text(heading, 36, (cx, y), centre=True)
         y += 44
         if big:
-            self._text(big, 120, (cx, y + 30), centre=True)
-            y += 150
+            self._text(big, 120, (cx, y + 20), centre=True)
+            y += 140
         for line in lines:
             self._text(line, 24, (70, y))
             y += 24
         if footer:
-            self._text(footer, 28, (cx, h - 70), (250, 220, 120), centre=True)
+            self._text(footer, 28, (cx, h - 50), (250, 220, 120), centre=True)
         self.flip()
 
 

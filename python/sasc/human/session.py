@@ -24,8 +24,10 @@ from typing import Any
 import numpy as np
 
 from sasc.errors import InvalidArgumentError
-from sasc.human.flight import TrialIO, TrialView, fly_trial, now_iso, wait_for_input
+from sasc.human.events import ABORT_INTERRUPT
+from sasc.human.flight import FPS, TrialIO, TrialView, fly_trial, now_iso, wait_for_input
 from sasc.human.screens import OUTCOME_TEXT, PARADIGM_NAMES
+from sasc.operators.human import ABORT_WINDOW
 from sasc.study.outcomes import ABORTED
 from sasc.study.protocol import ENVS, ParticipantPlan, TrialSpec, participant_key
 from sasc.study.runner import TrialFunctionError, protocol_from_config, study_config
@@ -48,6 +50,8 @@ DEFAULT_MAX_TIME_S = 60.0
 TRAINING_DIR = "training"
 #: Env and paradigm of the training block: the easiest env, no partner.
 TRAINING_ENV, TRAINING_PARADIGM = "open", "user"
+#: Aborts after which the session ends at once, without the result screen.
+CLOSE_NOW = frozenset({ABORT_WINDOW, ABORT_INTERRUPT})
 _PARTICIPANT_RE = re.compile(r"^[Pp]?(\d{1,4})$")
 
 
@@ -178,7 +182,7 @@ class _Session:
         self.show_mode = bool(opts["mode_indicator"])
         self.pid = participant_label(plan.participant)
         self.n = len(plan.trials)
-        self.controls = _controls_lines(io.operator)
+        self.controls = controls_lines(io.operator)
 
     def title(self, what: str) -> str:
         return f"sasc study {self.run_dir.name} | {self.pid} | {what}"
@@ -212,16 +216,19 @@ class _Session:
                 "device": self.io.operator.describe_device(),
                 "software": software_versions(),
                 "wall_clock": {**result.wall_clock, "stored": now_iso()},
-                "fps_target": 50,
+                "fps_target": FPS,
                 "mode_indicator": self.show_mode,
                 "max_time_s": self.max_time_s,
                 "frame_times_ms": [round(float(f), 3) for f in result.frame_times_ms],
+                "steps_per_frame": result.steps_per_frame,
                 "events": self.io.log.events,
             },
             durable=False,
         )
 
     def result_screen(self, result, label: str) -> str | None:
+        if result.abort_reason in CLOSE_NOW:
+            return result.abort_reason  # they asked for the window to go: no screen
         traj = result.trajectory
         t = float(traj["t"][-1]) if traj is not None else 0.0
         lines = [f"Flight time: {t:.1f} s"]
@@ -304,7 +311,7 @@ class _Session:
         )
 
 
-def _controls_lines(operator) -> list[str]:
+def controls_lines(operator) -> list[str]:
     from sasc.human.devices import key_map_lines
 
     if operator.device == "keyboard":
@@ -384,6 +391,7 @@ __all__ = [
     "HUMAN_TRIAL_FN",
     "SessionResult",
     "batch_trial",
+    "controls_lines",
     "events_path",
     "human_study_config",
     "load_human_config",
