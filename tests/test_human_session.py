@@ -149,3 +149,46 @@ def test_a_human_study_refuses_to_run_without_a_person(tmp_path):
     run_session(tmp_path, CONFIG, 0, make_io(lambda p, n: [pygame.event.Event(pygame.QUIT)]))
     with pytest.raises(TrialFunctionError, match="--operator human --participant"):
         run_study(tmp_path, None, executor="serial", progress=False)
+
+
+class SlowClock(SimulatedClock):
+    """Every frame takes three env steps of wall time (a slow machine)."""
+
+    def tick(self, fps):
+        super().tick(fps / 3)
+        return 3000.0 / fps
+
+
+def test_slow_drawing_catches_up_and_keeps_real_time():
+    from sasc.human.flight import TrialView, fly_trial
+    from sasc.operators.trial import make_env
+
+    io = make_io(script_with())
+    io.clock = SlowClock()
+    env = make_env("open", "user", {"env_kwargs": {"render_mode": "rgb_array"}})
+    r = fly_trial(env, io, 0, 1.0, TrialView("Environment 1", "user", "t", []))
+    env.close()
+    assert r.outcome == "timeout" and len(r.trajectory["mode"]) == 50
+    # After the first frame every frame is three steps late: it flies all three, so
+    # the flight stays on the wall clock (the last frame only has one step left).
+    assert r.steps_per_frame[0] == 1 and set(r.steps_per_frame[1:-1]) == {3}
+    assert sum(r.steps_per_frame) == 50 and len(r.frame_times_ms) == 18
+
+
+def test_cli_session_resumes_the_stored_study(tmp_path, monkeypatch, capsys):
+    import sasc.human.cli as human_cli
+    from sasc.cli import main
+
+    scripts = iter([script_with({2: [key(pygame.K_ESCAPE)]}), script_with()])
+    monkeypatch.setattr(human_cli, "make_io", lambda args, title: make_io(next(scripts)))
+    argv = ["study", "run", "--operator", "human", "--participant", "P01", "--out", str(tmp_path)]
+    opts = ["--participants", "2", "--trials", "1", "--envs", "open", "--time-limit", "0.5"]
+    assert main(argv + opts) == human_cli.EXIT_STOPPED
+    assert "resumes at p01-open-" in capsys.readouterr().out
+    assert main(argv) == 0  # no protocol options: the stored study goes on
+    assert "session complete" in capsys.readouterr().out
+    assert [r["outcome"] == ABORTED for r in load_trials(tmp_path)] == [True, False]
+    assert main(argv[:-2] + ["--out", str(tmp_path), "--trials", "3"]) == 2  # another study
+    assert "different configuration" in capsys.readouterr().err
+    assert main(argv[:-3] + ["P02", "--out", str(tmp_path)]) == 2  # the study has P00, P01
+    assert "P00 .. P01" in capsys.readouterr().err

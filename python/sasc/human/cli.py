@@ -111,6 +111,7 @@ def run_human_study(args: argparse.Namespace) -> int:
         parse_participant,
         run_session,
     )
+    from sasc.study.storage import init_run
 
     if args.participant is None:
         print("sasc study run: --operator human needs --participant (e.g. P03)", file=sys.stderr)
@@ -130,6 +131,13 @@ def run_human_study(args: argparse.Namespace) -> int:
         config = load_human_config(args.out)  # resume the study as it was configured
     else:
         config = human_study_config(**asked)  # the rest: the paper's protocol
+    # Bad input is reported before a window opens.
+    if participant >= config["n_participants"]:
+        last = config["n_participants"] - 1
+        print(f"sasc study run: --participant {args.participant} is not in this study "
+              f"(P00 .. P{last:02d})", file=sys.stderr)  # fmt: skip
+        return 2
+    init_run(args.out, config)
     io = make_io(args, f"sasc study {Path(args.out).name} | {args.participant}")
     import pygame
 
