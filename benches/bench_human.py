@@ -55,8 +55,9 @@ def baseline_ms(env_key: str, seconds: float) -> float:
 def session_ms(env_key: str, seconds: float) -> float:
     """Median CPU ms of a flight frame of :func:`fly_trial` (frame to frame)."""
     pygame.display.init()
-    io = TrialIO(Screen("bench"), ScriptedEvents(_script), SimulatedClock(), InterruptFlag(),
-                 HumanOperator())  # fmt: skip
+    io = TrialIO(
+        Screen("bench"), ScriptedEvents(_script), SimulatedClock(), InterruptFlag(), HumanOperator()
+    )
     env = make_env(env_key, "shared", {"env_kwargs": {"render_mode": "rgb_array"}})
     cpu: list[float] = []
     draw = io.screen.draw_flight

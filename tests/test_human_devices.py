@@ -29,10 +29,24 @@ from sasc.operators.trial import make_env
 Ev = pygame.event.Event
 
 
+class FakePad:
+    """Stands in for pygame's Controller: every stick centred but the left one, pushed
+    right before the trial starts."""
+
+    def get_axis(self, i):
+        return 32767 if i == 0 else 0
+
+
 def pad_operator(backend="controller"):
     op = HumanOperator("gamepad", axis_map=AxisMap.for_hand("right", backend))
-    op.gamepad = Gamepad(None, backend, 7, "test pad", "0300")  # as open_device would
+    op.gamepad = Gamepad(FakePad(), backend, 7, "test pad", "0300")  # as open_device would
     return op
+
+
+def test_a_stick_pushed_before_the_trial_counts_from_its_start():
+    op = pad_operator()
+    op.reset({})
+    assert op.command().tolist() == [-1.0, 1.0]
 
 
 def test_controller_events_use_sdl_numbering_and_ignore_the_joystick_twin():
@@ -50,8 +64,9 @@ def test_controller_events_use_sdl_numbering_and_ignore_the_joystick_twin():
 
 
 def test_a_calibrated_joystick_map_reads_its_own_axes():
-    m = AxisMap(main_axis=4, main_sign=-1, side_axis=0, side_sign=1, abort_button=8,
-                backend="joystick")  # fmt: skip
+    m = AxisMap(
+        main_axis=4, main_sign=-1, side_axis=0, side_sign=1, abort_button=8, backend="joystick"
+    )
     op = HumanOperator("gamepad", axis_map=m)
     op.handle_event(Ev(pygame.JOYAXISMOTION, joy=0, axis=4, value=-0.5))
     op.handle_event(Ev(pygame.JOYAXISMOTION, joy=0, axis=3, value=-1.0))  # not mapped
@@ -70,8 +85,13 @@ def test_unplugging_the_pad_mid_flight_aborts_the_trial():
             return [Ev(pygame.CONTROLLERDEVICEREMOVED, instance_id=7)]
         return []
 
-    io = TrialIO(Screen("t", surface=pygame.Surface((8, 8))), ScriptedEvents(script),
-                 SimulatedClock(), InterruptFlag(), pad_operator())  # fmt: skip
+    io = TrialIO(
+        Screen("t", surface=pygame.Surface((8, 8))),
+        ScriptedEvents(script),
+        SimulatedClock(),
+        InterruptFlag(),
+        pad_operator(),
+    )
     env = make_env("open", "user", {"env_kwargs": {"render_mode": "rgb_array"}})
     r = fly_trial(env, io, 0, 5.0, TrialView("Environment 1", "user", "t", []))
     env.close()

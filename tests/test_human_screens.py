@@ -110,3 +110,23 @@ def test_blinded_flight_shows_no_indicator():
     result, samples = fly_passage(show_mode=False)
     assert np.any(result.trajectory["mode"] != 0)  # the partner still acts
     assert set(samples) == {HUD_BG}
+
+
+def test_result_screen_ignores_keys_hammered_as_the_flight_ends():
+    from sasc.human.flight import SCREEN_GUARD_S, wait_for_input
+
+    pygame.display.init()
+    clock = SimulatedClock()
+    space = pygame.event.Event(pygame.KEYDOWN, key=pygame.K_SPACE)
+    io = TrialIO(
+        Screen("t", surface=pygame.Surface((8, 8))),
+        ScriptedEvents(lambda p, n: [space]),
+        clock,
+        InterruptFlag(),
+        HumanOperator(),
+    )
+    assert wait_for_input(io, "result", lambda: None, ignore_s=SCREEN_GUARD_S) is None
+    assert SCREEN_GUARD_S <= clock.now() < SCREEN_GUARD_S + 0.1
+    escape = pygame.event.Event(pygame.KEYDOWN, key=pygame.K_ESCAPE)
+    io.events = ScriptedEvents(lambda p, n: [escape])
+    assert wait_for_input(io, "result", lambda: None, ignore_s=SCREEN_GUARD_S) == "escape key"

@@ -36,7 +36,7 @@ def script_with(flight_events=None):
     flight_events = flight_events or {}
 
     def script(phase, n):
-        if phase in ("ready", "result", "break") and n == 1:
+        if phase in ("ready", "result", "break") and n >= 1:  # pressed until it takes
             return [key(pygame.K_SPACE)]
         if phase == "flight":
             return ([key(pygame.K_UP)] if n == 0 else []) + flight_events.get(n, [])

@@ -134,8 +134,11 @@ def run_human_study(args: argparse.Namespace) -> int:
     # Bad input is reported before a window opens.
     if participant >= config["n_participants"]:
         last = config["n_participants"] - 1
-        print(f"sasc study run: --participant {args.participant} is not in this study "
-              f"(P00 .. P{last:02d})", file=sys.stderr)  # fmt: skip
+        print(
+            f"sasc study run: --participant {args.participant} is not in this study "
+            f"(P00 .. P{last:02d})",
+            file=sys.stderr,
+        )
         return 2
     init_run(args.out, config)
     io = make_io(args, f"sasc study {Path(args.out).name} | {args.participant}")

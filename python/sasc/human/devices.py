@@ -203,6 +203,14 @@ class Gamepad:
     name: str
     guid: str
 
+    def read_axes(self) -> dict[int, float]:
+        """Every axis now, in ``[-1, 1]`` (SDL sends motion only on change, so a stick
+        already pushed when a trial starts is read here)."""
+        if self.backend == "controller":
+            n = len(CONTROLLER_AXES) + 2  # the sticks and the two triggers
+            return {i: self.device.get_axis(i) / AXIS_RAW_MAX for i in range(n)}
+        return {i: float(self.device.get_axis(i)) for i in range(self.device.get_numaxes())}
+
     def describe(self) -> dict[str, Any]:
         """What the event log stores about the device."""
         return {

@@ -98,11 +98,25 @@ def _SKIPPED_TYPES() -> frozenset[int]:  # noqa: N802 - a constant needing pygam
 
     # Window bookkeeping and pointer noise; focus changes and input stay in the log.
     names = (
-        "MOUSEMOTION", "ACTIVEEVENT", "VIDEOEXPOSE", "VIDEORESIZE", "TEXTINPUT",
-        "TEXTEDITING", "AUDIODEVICEADDED", "AUDIODEVICEREMOVED", "WINDOWSHOWN",
-        "WINDOWHIDDEN", "WINDOWEXPOSED", "WINDOWMOVED", "WINDOWENTER", "WINDOWLEAVE",
-        "WINDOWSIZECHANGED", "WINDOWRESIZED", "WINDOWTAKEFOCUS", "WINDOWDISPLAYCHANGED",
-    )  # fmt: skip
+        "MOUSEMOTION",
+        "ACTIVEEVENT",
+        "VIDEOEXPOSE",
+        "VIDEORESIZE",
+        "TEXTINPUT",
+        "TEXTEDITING",
+        "AUDIODEVICEADDED",
+        "AUDIODEVICEREMOVED",
+        "WINDOWSHOWN",
+        "WINDOWHIDDEN",
+        "WINDOWEXPOSED",
+        "WINDOWMOVED",
+        "WINDOWENTER",
+        "WINDOWLEAVE",
+        "WINDOWSIZECHANGED",
+        "WINDOWRESIZED",
+        "WINDOWTAKEFOCUS",
+        "WINDOWDISPLAYCHANGED",
+    )
     return frozenset(getattr(pygame, n) for n in names if hasattr(pygame, n))
 
 

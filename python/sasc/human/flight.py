@@ -36,6 +36,8 @@ COUNTDOWN_S = 3
 MAX_CATCHUP_STEPS = 5
 #: Frame rate of the text screens (they only wait for input).
 SCREEN_FPS = 30
+#: Seconds the result and break screens ignore keys and buttons.
+SCREEN_GUARD_S = 0.5
 
 
 def now_iso() -> str:
@@ -76,21 +78,30 @@ class TrialIO:
         return evs
 
 
-def wait_for_input(io: TrialIO, phase: str, draw: Callable[[], None]) -> str | None:
+def wait_for_input(
+    io: TrialIO, phase: str, draw: Callable[[], None], ignore_s: float = 0.0
+) -> str | None:
     """Show ``draw`` until any key or button; return ``None``, or the abort reason
     when the person quit instead (Escape, window close, Ctrl-C, abort button).
 
-    The screen is static: it is redrawn only after events (e.g. the window was exposed).
+    Args:
+        io: Window, input, clock, operator.
+        phase: Name of the screen (for the event source and the log).
+        draw: Draws the screen; it is static, so redrawn only after events (e.g. the
+            window was exposed).
+        ignore_s: Keys and buttons in the first ``ignore_s`` seconds do not continue
+            (a key still being hammered as the flight ends must not skip the result).
     """
     io.operator.abort_reason = None
     evs: list[Any] = [None]
+    t0 = io.clock.now()
     while True:
         if evs:
             draw()
         evs = io.poll(phase)
         if io.operator.abort_reason is not None:
             return io.operator.abort_reason
-        if any(is_start_input(e) for e in evs):
+        if any(is_start_input(e) for e in evs) and io.clock.now() - t0 >= ignore_s:
             return None
         io.clock.tick(SCREEN_FPS)
 
@@ -282,6 +293,7 @@ def fly_trial(env: Any, io: TrialIO, seed: int, max_time_s: float, view: TrialVi
 __all__ = [
     "COUNTDOWN_S",
     "FPS",
+    "SCREEN_GUARD_S",
     "FlightResult",
     "TrialIO",
     "TrialView",

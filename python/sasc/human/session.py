@@ -25,7 +25,15 @@ import numpy as np
 
 from sasc.errors import InvalidArgumentError
 from sasc.human.events import ABORT_INTERRUPT
-from sasc.human.flight import FPS, TrialIO, TrialView, fly_trial, now_iso, wait_for_input
+from sasc.human.flight import (
+    FPS,
+    SCREEN_GUARD_S,
+    TrialIO,
+    TrialView,
+    fly_trial,
+    now_iso,
+    wait_for_input,
+)
 from sasc.human.screens import OUTCOME_TEXT, PARADIGM_NAMES
 from sasc.operators.human import ABORT_WINDOW
 from sasc.study.outcomes import ABORTED
@@ -244,6 +252,7 @@ class _Session:
                 [OUTCOME_TEXT.get(result.outcome, result.outcome), *lines],
                 footer="Press any key / button to continue",
             ),
+            ignore_s=SCREEN_GUARD_S,
         )
 
     def training(self, n_train: int) -> str | None:
@@ -308,6 +317,7 @@ class _Session:
             lambda: self.io.screen.draw_panel(
                 "Break", lines, footer="Press any key / button when you are ready"
             ),
+            ignore_s=SCREEN_GUARD_S,
         )
 
 

@@ -184,10 +184,10 @@ class HumanOperator:
 
     # Operator interface
     def reset(self, episode_info: dict[str, Any]) -> None:
-        """Open the gamepad (if used) and clear held inputs and the abort flag."""
+        """Open the gamepad (if used), read its sticks, clear keys and the abort flag."""
         self.open_device()
         self.keys = dict.fromkeys(self.keys, False)
-        self.axes = {}
+        self.axes = self.gamepad.read_axes() if self.gamepad is not None else {}
         self.abort_reason = None
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
