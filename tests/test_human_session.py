@@ -192,3 +192,16 @@ def test_cli_session_resumes_the_stored_study(tmp_path, monkeypatch, capsys):
     assert "different configuration" in capsys.readouterr().err
     assert main(argv[:-3] + ["P02", "--out", str(tmp_path)]) == 2  # the study has P00, P01
     assert "P00 .. P01" in capsys.readouterr().err
+
+
+def test_sasc_fly_flies_one_practice_trial_and_stores_nothing(tmp_path, monkeypatch, capsys):
+    import sasc.human.cli as human_cli
+    from sasc.cli import main
+
+    io = make_io(script_with())
+    monkeypatch.setattr(human_cli, "make_io", lambda args, title: io)
+    monkeypatch.chdir(tmp_path)
+    assert main(["fly", "--env", "moving", "--shared", "--max-time", "0.5"]) == 0
+    assert "outcome: " in capsys.readouterr().out
+    assert io.events.phases == ["ready", "countdown", "flight", "result"]
+    assert list(tmp_path.iterdir()) == []
