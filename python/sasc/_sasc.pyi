@@ -19,6 +19,9 @@ def preset_layout(name: str) -> str:
 def validate_layout(json: str) -> None:
     """Raises sasc.errors.LayoutError (ValueError) saying what is wrong."""
 
+def limits() -> dict[str, float]:
+    """The documented input limits of the core by name (docs/limits.md)."""
+
 class LanderCore:
     """One lander episode; states are [x, y, theta, vx, vy, omega] of the hull COM."""
 

@@ -20,6 +20,8 @@ import importlib
 import json
 import sys
 
+from sasc.errors import SascError
+
 #: Modules whose ``register(subparsers)`` adds subcommands when importable.
 PLUGINS: tuple[str, ...] = ("sasc.imitation.cli", "sasc.operators.cli")
 
@@ -172,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except ValueError as e:  # bad input from sasc (InvalidArgumentError, ConfigMismatchError)
+    except (ValueError, SascError) as e:  # bad input, damaged or locked run directory
         print(f"sasc: error: {e}", file=sys.stderr)
         return 2
 

@@ -16,6 +16,7 @@ use std::thread::JoinHandle;
 use crate::env::{EnvConfig, LanderEnv};
 use crate::error::{Result, SascError};
 use crate::layout::Layout;
+use crate::limits::{ensure_count, MAX_BATCH_ENVS};
 use crate::rng::{derive_seed, Rng};
 use crate::scene::STATE_DIM;
 
@@ -244,10 +245,13 @@ impl BatchEnv {
         seed: u64,
         max_steps: u64,
     ) -> Result<BatchEnv> {
-        if n == 0 {
-            return Err(SascError::arg("n", "at least 1 env", "0"));
-        }
-        let mut slots = Vec::with_capacity(n);
+        // Checked before any env is built: 1e7 envs would abort the process.
+        ensure_count("n", n, 1, MAX_BATCH_ENVS)?;
+        config.validate()?;
+        let mut slots = Vec::new();
+        slots
+            .try_reserve_exact(n)
+            .map_err(|_| SascError::arg("n", "a batch that fits in memory", n.to_string()))?;
         for i in 0..n {
             let env = LanderEnv::new(layout.clone(), config.clone())?;
             let seeds = Rng::new(derive_seed(seed, i as u64));

@@ -16,6 +16,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SascError};
+use crate::limits::{ensure_range, MAX_COORD, MAX_COST_WEIGHT};
 use crate::scene::{SafetyContext, State};
 
 /// Weights and length scales of [`SafetyCost`].
@@ -216,11 +217,12 @@ impl SafetyCost {
             ("ground_margin", self.ground_margin),
         ];
         for (n, v) in fields {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(SascError::arg(n, "a finite value >= 0", v.to_string()));
-            }
+            ensure_range(n, v, 0.0, MAX_COST_WEIGHT, "")?;
         }
-        if !(self.min_clearance.is_finite() && self.min_clearance > 0.0) {
+        if !(self.min_clearance.is_finite()
+            && self.min_clearance > 0.0
+            && self.min_clearance <= MAX_COORD)
+        {
             return Err(SascError::arg(
                 "min_clearance",
                 "a finite value > 0",

@@ -11,6 +11,10 @@ use serde::{Deserialize, Serialize};
 use crate::error::{ensure_finite, Result, SascError};
 use crate::lander::{point_polygon_distance, Lander, PhysicsConfig, FPS, SCALE};
 use crate::layout::{Layout, Side};
+use crate::limits::{
+    ensure_abs, ensure_count, ensure_range, MAX_ANGULAR_SPEED, MAX_ENGINE_POWER, MAX_GRAVITY,
+    MAX_INITIAL_RANDOM, MAX_INITIAL_TILT, MAX_REWARD_WEIGHT, MAX_SPEED, MAX_WIND,
+};
 use crate::rng::{derive_seed, Rng};
 use crate::scene::{Action, Circle, SafetyContext, State};
 
@@ -63,7 +67,7 @@ impl Outcome {
 
 /// Reward weights (a Gymnasium-like shaped reward for the crossing task).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct RewardConfig {
     /// Shaping points for covering the whole distance from `x_min` to the line.
     pub progress: f64,
@@ -92,9 +96,10 @@ impl Default for RewardConfig {
     }
 }
 
-/// Env configuration (JSON-friendly; every field has a default).
+/// Env configuration (JSON-friendly; every field has a default, unknown keys
+/// are refused).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct EnvConfig {
     /// Physics parameters.
     pub physics: PhysicsConfig,
@@ -104,6 +109,7 @@ pub struct EnvConfig {
 
 impl EnvConfig {
     /// Parses a (possibly partial) JSON config; `None` gives the defaults.
+    /// Unknown keys (a misspelt option) are refused, naming the key.
     pub fn from_json(json: Option<&str>) -> Result<EnvConfig> {
         let cfg: EnvConfig = match json {
             None => EnvConfig::default(),
@@ -111,40 +117,62 @@ impl EnvConfig {
                 SascError::arg("config_json", "a valid env config JSON", e.to_string())
             })?,
         };
-        let p = &cfg.physics;
-        ensure_finite(
-            "config.physics",
-            &[
-                p.gravity,
-                p.main_engine_power,
-                p.side_engine_power,
-                p.initial_random,
-                p.wind_power,
-                p.turbulence_power,
-            ],
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Checks every number against its documented limit (`crate::limits`).
+    pub fn validate(&self) -> Result<()> {
+        let p = &self.physics;
+        ensure_range(
+            "config.physics.gravity",
+            p.gravity,
+            -MAX_GRAVITY,
+            MAX_GRAVITY,
+            " m/s^2",
         )?;
-        if p.initial_random < 0.0 {
-            return Err(SascError::arg(
-                "config.physics.initial_random",
-                ">= 0",
-                p.initial_random.to_string(),
-            ));
+        for (name, v) in [
+            ("main_engine_power", p.main_engine_power),
+            ("side_engine_power", p.side_engine_power),
+        ] {
+            ensure_range(
+                &format!("config.physics.{name}"),
+                v,
+                0.0,
+                MAX_ENGINE_POWER,
+                "",
+            )?;
         }
+        ensure_range(
+            "config.physics.initial_random",
+            p.initial_random,
+            0.0,
+            MAX_INITIAL_RANDOM,
+            " N",
+        )?;
+        ensure_range(
+            "config.physics.wind_power",
+            p.wind_power,
+            0.0,
+            MAX_WIND,
+            " N",
+        )?;
+        ensure_range(
+            "config.physics.turbulence_power",
+            p.turbulence_power,
+            0.0,
+            MAX_WIND,
+            " N m",
+        )?;
         for (name, n) in [
             ("substeps", p.substeps),
             ("pgs_iterations", p.pgs_iterations),
         ] {
-            if !(1..=100).contains(&n) {
-                return Err(SascError::arg(
-                    &format!("config.physics.{name}"),
-                    "1..=100",
-                    n.to_string(),
-                ));
-            }
+            ensure_count(&format!("config.physics.{name}"), n, 1, 100)?;
         }
-        let r = &cfg.reward;
-        ensure_finite(
-            "config.reward",
+        let r = &self.reward;
+        ensure_abs(
+            "config.reward [progress, tilt, main_fuel, side_fuel, success, crash]",
             &[
                 r.progress,
                 r.tilt,
@@ -153,8 +181,9 @@ impl EnvConfig {
                 r.success,
                 r.crash,
             ],
-        )?;
-        Ok(cfg)
+            MAX_REWARD_WEIGHT,
+            "",
+        )
     }
 }
 
@@ -194,6 +223,7 @@ impl LanderEnv {
     /// Validates the layout and config and resets with seed 0.
     pub fn new(layout: Layout, config: EnvConfig) -> Result<LanderEnv> {
         layout.validate()?;
+        config.validate()?;
         let ground = layout.ground_y;
         let start = [layout.start.x[0], layout.start.y[0], 0.0, 0.0, 0.0, 0.0];
         let lander = Lander::new(&config.physics, ground, &start);
@@ -271,8 +301,28 @@ impl LanderEnv {
 
     /// Starts an episode at exactly `state` (no random push); the seed still
     /// drives dispersion, wind and obstacles. The legs rest at their limits.
+    /// Velocities and tilt are bounded by `crate::limits` (the observation
+    /// space), so the episode starts inside what it can report.
     pub fn reset_to(&mut self, seed: u64, state: &State) -> Result<State> {
         ensure_finite("initial_state", state)?;
+        ensure_abs(
+            "initial_state[2] (theta)",
+            &state[2..3],
+            MAX_INITIAL_TILT,
+            " rad",
+        )?;
+        ensure_abs(
+            "initial_state[3:5] (vx, vy)",
+            &state[3..5],
+            MAX_SPEED,
+            " m/s",
+        )?;
+        ensure_abs(
+            "initial_state[5] (omega)",
+            &state[5..6],
+            MAX_ANGULAR_SPEED,
+            " rad/s",
+        )?;
         let [x0, x1, y0, y1] = self.layout.bounds;
         if state[0] <= x0
             || state[0] >= x1

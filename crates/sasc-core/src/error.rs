@@ -48,7 +48,7 @@ pub fn ensure_finite(name: &str, values: &[f64]) -> Result<()> {
         Some(i) => Err(SascError::arg(
             name,
             "finite values",
-            format!("{} at index {i}", values[i]),
+            format!("{:?} at index {i}", values[i]),
         )),
     }
 }

@@ -67,8 +67,9 @@ pub const LEG_FRICTION: f64 = 0.2;
 pub const GROUND_FRICTION: f64 = 0.1;
 
 /// Physics parameters (Gymnasium's constructor arguments and rapier tuning).
+/// Unknown keys are refused; ranges are checked by `EnvConfig::validate`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct PhysicsConfig {
     /// Gravity (m/s^2, negative is down).
     pub gravity: f64,

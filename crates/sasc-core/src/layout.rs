@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SascError};
+use crate::limits::{MAX_COORD, MAX_OBSTACLES, MAX_SPEED};
 use crate::scene::Circle;
 
 /// Half the lander's span with legs (m), rounded up: how far an obstacle must
@@ -31,6 +32,7 @@ pub enum Side {
 /// world horizontally at the lander's height when it spawns; the next one
 /// spawns `delay` seconds after the previous has left the world.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Spawner {
     /// Radius range `[lo, hi]` (m), drawn uniformly per obstacle.
     pub radius: [f64; 2],
@@ -46,6 +48,7 @@ pub struct Spawner {
 /// Axis-aligned start region of the hull's centre of mass. Episodes start at
 /// rest and upright at a uniform point of it, then get Gymnasium's random push.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct StartRegion {
     /// `[lo, hi]` range of x (m).
     pub x: [f64; 2],
@@ -55,6 +58,7 @@ pub struct StartRegion {
 
 /// A world the lander flies in.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Layout {
     /// Name reported in `info["layout"]` ("open", "moving", "passage" or custom).
     #[serde(default = "default_name")]
@@ -182,6 +186,23 @@ impl Layout {
         finite("finish_x", &[self.finish_x])?;
         finite("start.x", &self.start.x)?;
         finite("start.y", &self.start.y)?;
+        let far = |name: &str, v: &[f64]| -> Result<()> {
+            match v.iter().find(|x| x.abs() > MAX_COORD) {
+                Some(x) => Err(bad(format!(
+                    "{name} must lie within +-{MAX_COORD} m (sasc.limits max_coord), got {x:?}"
+                ))),
+                None => Ok(()),
+            }
+        };
+        far("bounds", &self.bounds)?;
+        far("ground_y", &[self.ground_y])?;
+        far("finish_x", &[self.finish_x])?;
+        if self.obstacles.len() > MAX_OBSTACLES {
+            return Err(bad(format!(
+                "at most {MAX_OBSTACLES} obstacles (sasc.limits max_obstacles), got {}",
+                self.obstacles.len()
+            )));
+        }
         let [x0, x1, y0, y1] = self.bounds;
         if x0 >= x1 || y0 >= y1 {
             return Err(bad(format!(
@@ -231,9 +252,10 @@ impl Layout {
             finite(&format!("obstacle {i} center"), &c.center)?;
             finite(&format!("obstacle {i} radius"), &[c.radius])?;
             finite(&format!("obstacle {i} velocity"), &c.velocity)?;
-            if c.radius <= 0.0 {
+            far(&format!("obstacle {i} center"), &c.center)?;
+            if c.radius <= 0.0 || c.radius > MAX_COORD {
                 return Err(bad(format!(
-                    "obstacle {i} radius must be positive, got {}",
+                    "obstacle {i} radius must be positive and at most {MAX_COORD} m, got {}",
                     c.radius
                 )));
             }
@@ -257,6 +279,12 @@ impl Layout {
             finite("spawner.radius", &sp.radius)?;
             finite("spawner.speed", &sp.speed)?;
             finite("spawner.delay", &sp.delay)?;
+            if sp.speed[1] > MAX_SPEED {
+                return Err(bad(format!(
+                    "spawner.speed must be at most {MAX_SPEED} m/s (sasc.limits max_speed), got {:?}",
+                    sp.speed
+                )));
+            }
             if sp.radius[0] <= 0.0 || sp.radius[0] > sp.radius[1] {
                 return Err(bad(format!(
                     "spawner.radius must be [lo, hi] with 0 < lo <= hi, got {:?}",

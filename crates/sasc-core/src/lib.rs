@@ -6,7 +6,7 @@
 //! - [`layout`], [`lander`], [`env`], [`batch`]: the rapier2d world and episodes;
 //! - [`koopman`], [`cost`], [`sac`], [`allocator`], [`shared`]: the safety autonomy;
 //! - [`mlp`]: inference of behaviour-cloned policies exported from torch;
-//! - [`error`]: the one error enum.
+//! - [`error`]: the one error enum; [`limits`]: the documented input limits.
 
 pub mod allocator;
 pub mod batch;
@@ -16,6 +16,7 @@ pub mod error;
 pub mod koopman;
 pub mod lander;
 pub mod layout;
+pub mod limits;
 pub mod mlp;
 pub mod rng;
 pub mod rollout;

@@ -12,6 +12,8 @@
 
 use crate::env::{LanderEnv, Outcome};
 use crate::error::{Result, SascError};
+use crate::lander::FPS;
+use crate::limits::{ensure_count, MAX_RECORD_STEPS};
 use crate::scene::{Action, State};
 use crate::shared::SharedController;
 
@@ -60,11 +62,19 @@ impl Recorder {
     }
 
     /// Starts a new episode record at the env's current (just reset) instant.
-    /// At most `max_steps` steps may be recorded (`max_steps >= 1`).
+    /// At most `max_steps` steps may be recorded, 1 ..= [`MAX_RECORD_STEPS`]
+    /// (checked, and the buffers reserved fallibly, before anything changes).
     pub fn start(&mut self, env: &LanderEnv, max_steps: usize) -> Result<()> {
-        if max_steps == 0 {
-            return Err(SascError::arg("max_steps", "an integer >= 1", "0"));
-        }
+        ensure_count("max_steps", max_steps, 1, MAX_RECORD_STEPS).map_err(|_| {
+            SascError::arg(
+                "max_steps",
+                format!(
+                    "an integer in 1..={MAX_RECORD_STEPS} (sasc.limits max_record_steps: {:.1} h at {FPS} Hz)",
+                    MAX_RECORD_STEPS as f64 / FPS / 3600.0
+                ),
+                max_steps.to_string(),
+            )
+        })?;
         self.max_steps = max_steps;
         for v in [
             &mut self.t,
@@ -79,9 +89,16 @@ impl Recorder {
         }
         self.mode.clear();
         self.obstacle_counts.clear();
-        self.t.reserve(max_steps + 1);
-        self.states.reserve(6 * (max_steps + 1));
-        self.clearance.reserve(max_steps + 1);
+        let oom = |_| {
+            SascError::arg(
+                "max_steps",
+                "a record that fits in memory",
+                max_steps.to_string(),
+            )
+        };
+        self.t.try_reserve(max_steps + 1).map_err(oom)?;
+        self.states.try_reserve(6 * (max_steps + 1)).map_err(oom)?;
+        self.clearance.try_reserve(max_steps + 1).map_err(oom)?;
         self.push_instant(env);
         Ok(())
     }

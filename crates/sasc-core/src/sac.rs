@@ -260,6 +260,14 @@ impl SacConfig {
                 self.omega.to_string(),
             ));
         }
+        // NaN here used to reach the time search and blame something else.
+        if !(self.search_window.is_finite() && self.search_window >= 0.0) {
+            return Err(SascError::arg(
+                "search_window",
+                "a finite value >= 0 s",
+                self.search_window.to_string(),
+            ));
+        }
         if self.backtracks > 20 {
             return Err(SascError::arg(
                 "backtracks",

@@ -7,6 +7,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::{Result, SascError};
+use crate::limits::{ensure_abs, ensure_count, MAX_COORD, MAX_OBSTACLES, MAX_SPEED};
+
 /// Number of physical state variables: x, y, theta, vx, vy, omega.
 pub const STATE_DIM: usize = 6;
 /// Number of control inputs: main throttle, side throttle.
@@ -58,6 +61,42 @@ pub struct SafetyContext {
 }
 
 impl SafetyContext {
+    /// Checks the context against `crate::limits`: finite coordinates within
+    /// `MAX_COORD`, ordered bounds, obstacle radii in (0, `MAX_COORD`] (a
+    /// negative radius would turn obstacle avoidance off) and speeds within
+    /// `MAX_SPEED`. The error names the field and the obstacle.
+    pub fn validate(&self) -> Result<()> {
+        ensure_abs("context.ground_y", &[self.ground_y], MAX_COORD, " m")?;
+        ensure_abs("context.bounds", &self.bounds, MAX_COORD, " m")?;
+        let [x0, x1, y0, y1] = self.bounds;
+        if !(x0 < x1 && y0 < y1) {
+            return Err(SascError::arg(
+                "context.bounds",
+                "[x_min, x_max, y_min, y_max] with x_min < x_max and y_min < y_max",
+                format!("{:?}", self.bounds),
+            ));
+        }
+        ensure_count(
+            "context.obstacles (count)",
+            self.obstacles.len(),
+            0,
+            MAX_OBSTACLES,
+        )?;
+        for (i, c) in self.obstacles.iter().enumerate() {
+            let name = |f: &str| format!("context.obstacles[{i}].{f}");
+            ensure_abs(&name("center"), &c.center, MAX_COORD, " m")?;
+            ensure_abs(&name("velocity"), &c.velocity, MAX_SPEED, " m/s")?;
+            if !(c.radius > 0.0 && c.radius <= MAX_COORD) {
+                return Err(SascError::arg(
+                    &name("radius"),
+                    format!("a radius in (0, {MAX_COORD}] m"),
+                    format!("{:?}", c.radius),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// The obstacle whose surface is closest to `p` at time offset `dt`,
     /// with that clearance.
     pub fn nearest_obstacle(&self, p: [f64; 2], dt: f64) -> Option<(&Circle, f64)> {

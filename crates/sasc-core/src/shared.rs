@@ -66,6 +66,7 @@ impl SharedController {
 
     /// The autonomy alone (pi_sa-a): SAC's action at `x`.
     pub fn autonomy(&mut self, x: &State, ctx: &SafetyContext) -> Result<SacOutput> {
+        ctx.validate()?;
         self.sac.compute(x, ctx, &[0.0, 0.0])
     }
 
@@ -74,6 +75,7 @@ impl SharedController {
     pub fn decide(&mut self, x: &State, ctx: &SafetyContext, u_h: Action) -> Result<Decision> {
         ensure_finite("state", x)?;
         ensure_finite("u_h", &u_h)?;
+        ctx.validate()?;
         let u_h = [u_h[0].clamp(-1.0, 1.0), u_h[1].clamp(-1.0, 1.0)];
         let out = self.sac.compute(x, ctx, &u_h)?;
         let verdict = self

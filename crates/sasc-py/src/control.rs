@@ -88,9 +88,14 @@ pub fn fill_context<'py>(d: &Bound<'py, PyAny>, ctx: &mut SafetyContext) -> PyRe
             )
         })
     };
-    ctx.ground_y = get(intern!(py, "ground_y"))?
-        .extract()
-        .map_err(|_| bad("context.ground_y", "a number", String::new()))?;
+    let g = get(intern!(py, "ground_y"))?;
+    ctx.ground_y = g.extract().map_err(|_| {
+        bad(
+            "context.ground_y",
+            "a number",
+            g.repr().map_or_else(|_| "?".into(), |r| r.to_string()),
+        )
+    })?;
     let b = F64Array::new(&get(intern!(py, "bounds"))?, "context.bounds")?;
     b.expect_1d("context.bounds", 4)?;
     let bv = b.to_vec();

@@ -28,22 +28,41 @@ fn shape_str(shape: &[usize]) -> String {
     }
 }
 
-/// Reads a float64 array of exactly `shape` (copied), converting other
+/// Numpy dtype kinds that convert to float64 without losing meaning: bool,
+/// signed and unsigned integers, floats. Strings ("0.5"), datetimes and
+/// complex numbers (numpy would drop the imaginary part) are refused.
+const REAL_KINDS: &str = "biuf";
+
+/// Reads a float64 array of exactly `shape` (copied), converting other real
 /// dtypes/sequences through `numpy.asarray`; errors name the argument.
 fn read_f64(obj: &Bound<'_, PyAny>, name: &str, shape: &[usize]) -> PyResult<Vec<f64>> {
     let arr: PyReadonlyArrayDyn<'_, f64> = match obj.extract() {
         Ok(a) => a,
         Err(_) => {
+            let expected = || {
+                format!(
+                    "a real (bool/int/float) array of shape {}",
+                    shape_str(shape)
+                )
+            };
+            let refuse = |got: String| crate::error::to_py(SascError::arg(name, expected(), got));
+            let repr = || {
+                obj.repr()
+                    .map(|r| r.to_string())
+                    .unwrap_or_else(|_| "an unconvertible object".to_string())
+            };
             let np = obj.py().import("numpy")?;
-            let conv = np.call_method1("asarray", (obj, "float64")).map_err(|_| {
-                crate::error::to_py(SascError::arg(
-                    name,
-                    format!("a float array of shape {}", shape_str(shape)),
-                    obj.repr()
-                        .map(|r| r.to_string())
-                        .unwrap_or_else(|_| "an unconvertible object".to_string()),
-                ))
-            })?;
+            let raw = np
+                .call_method1("asarray", (obj,))
+                .map_err(|_| refuse(repr()))?;
+            let kind: String = raw.getattr("dtype")?.getattr("kind")?.extract()?;
+            if !REAL_KINDS.contains(kind.as_str()) {
+                let dtype = raw.getattr("dtype")?.str()?.to_string();
+                return Err(refuse(format!("dtype {dtype}: {}", repr())));
+            }
+            let conv = raw
+                .call_method1("astype", ("float64",))
+                .map_err(|_| refuse(repr()))?;
             conv.extract()?
         }
     };

@@ -6,6 +6,7 @@
 
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use sasc_core::SascError as CoreError;
 
 fn class_name(err: &CoreError) -> &'static str {
@@ -47,6 +48,18 @@ impl<T> IntoPyResult<T> for sasc_core::Result<T> {
     }
 }
 
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+/// limits() -> dict[str, float]: the documented input limits of the core
+/// (`sasc_core::limits`, docs/limits.md), by name.
+#[pyfunction]
+fn limits(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, v) in sasc_core::limits::all() {
+        d.set_item(name, v)?;
+    }
+    Ok(d)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(limits, m)?)?;
     Ok(())
 }

@@ -14,6 +14,7 @@ from sasc.envs.layout import Layout, resolve_layout
 from sasc.envs.render import Renderer
 
 FPS = 50
+_LIMITS = _sasc.limits()
 
 
 class LanderEnv(gym.Env):
@@ -39,15 +40,17 @@ class LanderEnv(gym.Env):
     `Box(-1, 1, (2,), float32)`: `[main, side]` with Gymnasium's continuous
     mapping. The main engine fires for `main > 0` at power `(main + 1) / 2`
     in [0.5, 1]; the side engines fire for `|side| > 0.5` at power `|side|`,
-    pushing towards +x and turning clockwise for `side > 0`. Wrong-shaped or
-    non-finite actions raise `ValueError` and leave the env untouched.
+    pushing towards +x and turning clockwise for `side > 0`. Wrong-shaped,
+    non-finite or non-real actions (strings, datetimes, complex numbers) raise
+    `ValueError` and leave the env untouched.
 
     ## Observation Space
 
     `Box(6,) float32`: the physical state `[x, y, theta, vx, vy, omega]` of the
     hull's centre of mass in metres, radians and seconds (`theta = 0` is
     upright, counter-clockwise positive). Position bounds are the world
-    bounds with a 20 m margin; velocity bounds are +-1e4.
+    bounds with a 20 m margin; velocity bounds are +-1e4 (`sasc._sasc.limits()`;
+    `reset` refuses initial states outside them, docs/limits.md).
 
     ## Rewards
 
@@ -111,8 +114,10 @@ class LanderEnv(gym.Env):
             self.layout.to_json(), json.dumps(self.config) if config else None
         )
         x0, x1, y0, y1 = self.layout.bounds
-        low = np.array([x0 - 20, y0 - 20, -3.1416, -1e4, -1e4, -1e4], dtype=np.float32)
-        high = np.array([x1 + 20, y1 + 20, 3.1416, 1e4, 1e4, 1e4], dtype=np.float32)
+        # Velocity bounds are the core's limits on states (docs/limits.md).
+        v, w = _LIMITS["max_speed"], _LIMITS["max_angular_speed"]
+        low = np.array([x0 - 20, y0 - 20, -3.1416, -v, -v, -w], dtype=np.float32)
+        high = np.array([x1 + 20, y1 + 20, 3.1416, v, v, w], dtype=np.float32)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self.render_mode = render_mode

@@ -236,7 +236,7 @@ def _run_options(run_dir: Path) -> dict[str, Any]:
 
     try:
         config = dict(load_config(run_dir))
-    except (FileNotFoundError, ValueError):
+    except FileNotFoundError:  # not a run directory; a damaged config.json is an error
         return {}
     opts = dict(config.pop("options", None) or {})
     return {**config, **opts}

@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from sasc.imitation.policy import ILPolicy
+from sasc.errors import ModelFormatError
+from sasc.imitation.policy import ILPolicy, read_policy_json
 
 FORMAT = "sasc-mlp"
 VERSION = 1
@@ -75,7 +76,13 @@ def load_mlp(path: str | Path):
     """
     from sasc._sasc import MlpPolicy
 
-    return MlpPolicy.load(str(path))
+    # Read and parse here so that every file error names the file (the Rust
+    # loader reported invalid UTF-8 as a bare OSError).
+    data = read_policy_json(path)
+    try:
+        return MlpPolicy.from_json(json.dumps(data))
+    except ValueError as e:
+        raise ModelFormatError(f"{path}: {e}") from None
 
 
 def to_rust(policy: ILPolicy):

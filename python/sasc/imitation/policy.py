@@ -285,23 +285,54 @@ class ILPolicy:
         pt, js = stem.with_suffix(".pt"), stem.with_suffix(".json")
         if not pt.exists() or not js.exists():
             raise ModelFormatError(f"path: expected {pt} and {js} to exist")
-        cfg = json.loads(js.read_text())
-        if cfg.get("format") != CONFIG_FORMAT:
+        cfg = read_policy_json(js)
+        if not isinstance(cfg, dict) or cfg.get("format") != CONFIG_FORMAT:
             raise ModelFormatError(f"{js}: format must be {CONFIG_FORMAT!r}")
-        arch = cfg["architecture"]
-        config = PolicyConfig(
-            hidden=tuple(arch["hidden"]),
-            values=tuple(cfg["discretisation"]["values"]),
-            head=arch["head"],
-        )
+        try:
+            arch = cfg["architecture"]
+            config = PolicyConfig(
+                hidden=tuple(arch["hidden"]),
+                values=tuple(cfg["discretisation"]["values"]),
+                head=arch["head"],
+            )
+        except (KeyError, TypeError, ValueError) as e:
+            raise ModelFormatError(
+                f"{js}: bad policy configuration ({type(e).__name__}: {e})"
+            ) from None
         net = BCNet(config)
-        state = torch.load(pt, weights_only=True)
+        try:
+            state = torch.load(pt, weights_only=True)
+        except Exception as e:  # torch raises RuntimeError, EOFError, pickle errors, ...
+            raise ModelFormatError(
+                f"{pt}: unreadable weights file (truncated or damaged: {type(e).__name__}: {e})"
+            ) from None
         try:
             net.load_state_dict(state)
-        except RuntimeError as e:
+        except (RuntimeError, TypeError, AttributeError) as e:
             raise ModelFormatError(f"{pt}: weights do not fit {js}: {e}") from e
         net.eval()
         return cls(net=net, config=config, metadata=cfg.get("training", {}))
+
+
+def read_policy_json(path: str | Path) -> Any:
+    """Parse a policy JSON file (configuration or export); errors name the file.
+
+    Raises:
+        ModelFormatError: the file cannot be read, is not UTF-8 or not valid JSON.
+    """
+    path = Path(path)
+    try:
+        text = path.read_bytes().decode("utf-8")
+        return json.loads(text)
+    except OSError as e:
+        raise ModelFormatError(f"{path}: cannot read the policy file ({e.strerror})") from None
+    except UnicodeDecodeError as e:
+        raise ModelFormatError(f"{path}: the policy file is not UTF-8 text ({e})") from None
+    except json.JSONDecodeError as e:
+        raise ModelFormatError(
+            f"{path}: the policy file is not valid JSON (truncated?): {e.msg} at line "
+            f"{e.lineno} column {e.colno}"
+        ) from None
 
 
 def _atomic(path: Path, write) -> None:
@@ -325,5 +356,6 @@ __all__ = [
     "ILPolicy",
     "PolicyConfig",
     "check_states",
+    "read_policy_json",
     "config_from_dict",
 ]

@@ -11,6 +11,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing as mp
 import os
+import sys
 from collections import deque
 from collections.abc import Callable
 
@@ -89,18 +90,46 @@ class SerialExecutor(Executor):
         return len(self._queue)
 
 
+#: Linux ``prctl`` option asking the kernel to signal a process when its parent dies.
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with_parent(parent_pid: int) -> None:
+    """Worker initializer: be killed (SIGKILL) when the parent process dies.
+
+    Without it a ``kill -9`` of the study left its workers (and, through them, the
+    multiprocessing resource tracker) running. Linux only (``prctl``); elsewhere the
+    workers exit when they next find their call queue closed.
+    """
+    import signal  # noqa: PLC0415 - worker-side only
+
+    if sys.platform.startswith("linux"):
+        import ctypes  # noqa: PLC0415
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    if os.getppid() != parent_pid:  # the parent died before the prctl took effect
+        os._exit(1)
+
+
 class LocalExecutor(Executor):
     """Runs tasks in local worker processes (``concurrent.futures.ProcessPoolExecutor``).
 
     Workers are started with ``spawn`` (safe with threads in the parent, same on every
-    OS), so task functions must be importable top-level callables.
+    OS), so task functions must be importable top-level callables. On Linux every
+    worker is killed by the kernel when the parent dies (``PR_SET_PDEATHSIG``).
     """
 
     def __init__(self, workers: int | None = None):
         workers = default_workers() if workers is None else workers
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise InvalidArgumentError(f"workers must be an int >= 1, got {workers!r}")
-        self._pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"))
+        self._pool = cf.ProcessPoolExecutor(
+            max_workers=workers,
+            mp_context=mp.get_context("spawn"),
+            initializer=_die_with_parent,
+            initargs=(os.getpid(),),
+        )
         self._futures: dict[cf.Future, object] = {}
 
     def submit(self, tag, fn, *args):

@@ -28,8 +28,10 @@ from sasc.study.storage import (
     init_run,
     load_config,
     load_operator_state,
+    remove_stale_temp_files,
     repair_run,
     rewrite_trials_sorted,
+    run_lock,
     store_trial,
 )
 
@@ -202,6 +204,7 @@ def run_study(
 
     Raises:
         ConfigMismatchError: if ``out_dir`` holds a study with another config.
+        RunLockedError: if another live process is running into ``out_dir``.
         TrialFunctionError: if the trial function cannot be imported or a trial fails.
     """
     out_dir = Path(out_dir)
@@ -213,8 +216,14 @@ def run_study(
     config = {k: v for k, v in config.items() if k != "created_with"}
     protocol = protocol_from_config(config)
     fn = trial_fn if trial_fn is not None else resolve_trial_fn(config["trial_fn"])
-    init_run(out_dir, config)
+    with run_lock(out_dir):
+        return _run_locked(out_dir, config, protocol, fn, executor, workers, address, progress)
 
+
+def _run_locked(out_dir, config, protocol, fn, executor, workers, address, progress) -> RunResult:
+    """:func:`run_study` while holding the run directory's writer lock."""
+    init_run(out_dir, config)
+    remove_stale_temp_files(out_dir)
     done = {r["trial_id"] for r in repair_run(out_dir)}
     counts = _done_prefix(protocol, done)
     n_skipped = sum(counts.values())

@@ -31,6 +31,7 @@ import math
 import os
 import tempfile
 import zipfile
+import zlib
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -92,6 +93,49 @@ class ConfigMismatchError(SascError, ValueError):
 
 class StorageError(SascError, RuntimeError):
     """A run directory is inconsistent (e.g. a trial stored out of sequence)."""
+
+
+class CorruptFileError(StorageError, ValueError):
+    """A file of a run directory cannot be read (truncated, not UTF-8, not JSON, ...).
+
+    The message names the file and what is wrong with it; ``path`` holds the file.
+    """
+
+    def __init__(self, path: str | os.PathLike, problem: str) -> None:
+        super().__init__(f"{path}: {problem}")
+        self.path = Path(path)
+
+
+class RunLockedError(StorageError):
+    """Another live process is writing the run directory (``pid`` holds its pid)."""
+
+    def __init__(self, path: Path, pid: int | None) -> None:
+        who = f"process {pid}" if pid is not None else "another process"
+        super().__init__(
+            f"{path.parent} is in use by {who} (lock file {path}); wait for it to finish "
+            "or stop it, then run again (the run resumes where it stopped)"
+        )
+        self.pid = pid
+
+
+def read_json(path: str | os.PathLike, what: str):
+    """Parse the JSON file ``path``; every failure names the file (``what`` says what it is).
+
+    Raises:
+        FileNotFoundError: if the file is missing.
+        CorruptFileError: if it is not UTF-8 or not valid JSON (e.g. truncated).
+    """
+    path = Path(path)
+    data = path.read_bytes()
+    try:
+        return json.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as e:
+        raise CorruptFileError(path, f"{what} is not UTF-8 text ({e})") from None
+    except json.JSONDecodeError as e:
+        hint = " (the file is empty)" if not data.strip() else ""
+        raise CorruptFileError(
+            path, f"{what} is not valid JSON{hint}: {e.msg} at line {e.lineno} column {e.colno}"
+        ) from None
 
 
 # ----------------------------------------------------------------------------- atomic writes
@@ -194,6 +238,61 @@ def encode_trajectory(traj: dict) -> EncodedTrajectory:
     return EncodedTrajectory(encode_npz(arrays), int(arrays["mode"].shape[0]))
 
 
+# ----------------------------------------------------------------------------- writer lock
+
+LOCK_FILE = ".lock"
+
+
+@contextlib.contextmanager
+def run_lock(run_dir: str | os.PathLike) -> Iterator[Path]:
+    """Hold the run directory's writer lock (``run_dir/.lock``) for the ``with`` block.
+
+    The lock is an ``flock`` on the lock file, which also records the holder's pid: a
+    second writer is refused with :class:`RunLockedError` naming that pid, and the lock
+    of a killed process is released by the kernel, so the next run takes it over.
+
+    Raises:
+        RunLockedError: if another live process holds the lock.
+    """
+    import fcntl  # noqa: PLC0415 - POSIX only; the study runs on Linux and macOS
+
+    run_dir = Path(run_dir)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    path = run_dir / LOCK_FILE
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            text = os.pread(fd, 64, 0).decode("ascii", "replace").strip()
+            raise RunLockedError(path, int(text) if text.isdigit() else None) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        try:
+            yield path
+        finally:
+            os.ftruncate(fd, 0)  # no stale pid for readers; the flock goes with the fd
+    finally:
+        os.close(fd)
+
+
+def remove_stale_temp_files(run_dir: str | os.PathLike) -> int:
+    """Delete the temp files (``.<name>.*.tmp``) a killed writer left; returns how many.
+
+    Call it only while holding :func:`run_lock` (a live writer's temp files are in use).
+    """
+    n = 0
+    run_dir = Path(run_dir)
+    for d in (run_dir, run_dir / TRAJ_DIR, run_dir / OPERATORS_DIR):
+        with contextlib.suppress(FileNotFoundError):
+            for name in os.listdir(d):
+                if name.startswith(".") and name.endswith(".tmp"):
+                    with contextlib.suppress(FileNotFoundError):
+                        os.unlink(d / name)
+                        n += 1
+    return n
+
+
 # ----------------------------------------------------------------------------- config
 
 
@@ -244,11 +343,15 @@ def load_config(run_dir: str | os.PathLike) -> dict:
 
     Raises:
         FileNotFoundError: if the directory is not a run directory.
+        CorruptFileError: if the file is truncated or not JSON (names the file).
     """
     path = Path(run_dir) / CONFIG_FILE
     if not path.exists():
         raise FileNotFoundError(f"{run_dir} is not a study run directory (no {CONFIG_FILE})")
-    return json.loads(path.read_text())
+    config = read_json(path, "the study configuration")
+    if not isinstance(config, dict):
+        raise CorruptFileError(path, f"expected a JSON object, got {type(config).__name__}")
+    return config
 
 
 # ----------------------------------------------------------------------------- rows
@@ -309,27 +412,44 @@ def _column_parsers() -> tuple:
 _PARSERS = _column_parsers()  # _parse_value of each column, looked up once
 
 
-def _read_rows(path: Path) -> tuple[list[dict], int]:
-    """Complete rows of a trials file, and the byte length of the complete part."""
+def _parse_line(path: Path, n: int, line: str) -> dict:
+    fields = line.split(",")
+    if len(fields) != len(TRIAL_COLUMNS):
+        raise CorruptFileError(
+            path, f"line {n}: {len(fields)} fields, expected {len(TRIAL_COLUMNS)}"
+        )
+    try:
+        values = [f(v) for f, v in zip(_PARSERS, fields, strict=True)]
+    except ValueError as e:
+        raise CorruptFileError(path, f"line {n}: {e}") from None
+    return dict(zip(TRIAL_COLUMNS, values, strict=True))
+
+
+def _read_rows(path: Path) -> tuple[list[dict], int, bool]:
+    """Complete rows of a trials file, the byte length of the complete part, and
+    whether the file lacks its header (empty, or rows without the header line)."""
     if not path.exists():
-        return [], 0
+        return [], 0, False
     data = path.read_bytes()
     end = data.rfind(b"\n") + 1  # a torn last line (no newline) is not a row
-    lines = data[:end].decode().splitlines()
+    try:
+        lines = data[:end].decode("utf-8").splitlines()
+    except UnicodeDecodeError as e:
+        raise CorruptFileError(path, f"the trials table is not UTF-8 text ({e})") from None
     if not lines:
-        return [], 0
-    header = lines[0].split(",")
-    if tuple(header) != TRIAL_COLUMNS:
-        raise StorageError(f"{path}: unexpected header {header}; expected {list(TRIAL_COLUMNS)}")
-    rows = []
-    ncol, cols, parsers = len(TRIAL_COLUMNS), TRIAL_COLUMNS, _PARSERS
-    for n, line in enumerate(lines[1:], start=2):
-        fields = line.split(",")
-        if len(fields) != ncol:
-            raise StorageError(f"{path}:{n}: {len(fields)} fields, expected {ncol}")
-        values = [f(v) for f, v in zip(parsers, fields, strict=True)]
-        rows.append(dict(zip(cols, values, strict=True)))
-    return rows, end
+        return [], end, True
+    start = 1
+    if tuple(lines[0].split(",")) != TRIAL_COLUMNS:
+        try:  # rows without a header (appended to an emptied file): keep them
+            _parse_line(path, 1, lines[0])
+        except CorruptFileError:
+            raise CorruptFileError(
+                path,
+                f"unexpected header {lines[0][:200]!r}; expected {','.join(TRIAL_COLUMNS)!r}",
+            ) from None
+        start = 0
+    rows = [_parse_line(path, n, line) for n, line in enumerate(lines[start:], start=start + 1)]
+    return rows, end, start == 0
 
 
 def _stored_trajectories(run_dir: Path) -> set[str]:
@@ -354,7 +474,7 @@ def append_row(run_dir: str | os.PathLike, row: dict) -> None:
     """
     path = Path(run_dir) / TRIALS_FILE
     line = format_row(row).encode()
-    if not path.exists():
+    if not path.exists() or path.stat().st_size == 0:  # never append rows without a header
         atomic_write_bytes(path, _header().encode())
     with open(path, "ab") as f:
         f.write(line)
@@ -372,7 +492,7 @@ def load_trials(run_dir: str | os.PathLike) -> list[dict]:
         One dict per done trial (keys :data:`TRIAL_COLUMNS`), in file order.
     """
     run_dir = Path(run_dir)
-    rows, _ = _read_rows(run_dir / TRIALS_FILE)
+    rows, _, _ = _read_rows(run_dir / TRIALS_FILE)
     if not rows:
         return rows
     stored = _stored_trajectories(run_dir)
@@ -383,24 +503,36 @@ def repair_run(run_dir: str | os.PathLike) -> list[dict]:
     """Make ``trials.csv`` hold exactly the done trials (for resume).
 
     Cuts off a torn last line, drops rows without a trajectory file and duplicate
-    rows (first kept), then rewrites the file atomically if anything changed.
+    rows (first kept), restores a missing header line, then rewrites the file
+    atomically if anything changed.
 
     Returns:
         The done rows (as :func:`load_trials`).
+
+    Raises:
+        CorruptFileError: if the table is unreadable, or empty while trajectory files
+            exist (their rows are lost: the run is refused rather than rerun).
     """
     run_dir = Path(run_dir)
     path = run_dir / TRIALS_FILE
     if not path.exists():
         return []
-    rows, end = _read_rows(path)
+    rows, end, headerless = _read_rows(path)
     stored = _stored_trajectories(run_dir)
+    if not rows and headerless and stored:
+        raise CorruptFileError(
+            path,
+            f"the trials table has no rows but {len(stored)} trajectory files exist in "
+            f"{run_dir / TRAJ_DIR}: the table was emptied or truncated outside sasc. Restore "
+            "it from a backup, or move the run directory aside to run the study afresh",
+        )
     kept, seen = [], set()
     for r in rows:
         if r["trial_id"] in seen or r["trial_id"] not in stored:
             continue
         seen.add(r["trial_id"])
         kept.append(r)
-    if len(kept) != len(rows) or end != path.stat().st_size:
+    if headerless or len(kept) != len(rows) or end != path.stat().st_size:
         _write_rows(path, kept)
     return kept
 
@@ -492,12 +624,22 @@ def load_trajectory(run_dir: str | os.PathLike, trial_id: str) -> dict[str, np.n
 
     Raises:
         FileNotFoundError: if the trial has no trajectory file.
+        CorruptFileError: if the file is truncated, damaged or lacks arrays (names it).
     """
     path = trajectory_path(run_dir, trial_id)
     if not path.exists():
         raise FileNotFoundError(f"no trajectory for trial {trial_id!r} in {run_dir}")
-    with np.load(path) as z:
-        return {k: z[k] for k in z.files}
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            out = {k: z[k] for k in z.files}
+    except (OSError, EOFError, ValueError, zipfile.BadZipFile, zlib.error) as e:
+        raise CorruptFileError(
+            path, f"unreadable trajectory file (truncated or damaged: {type(e).__name__}: {e})"
+        ) from None
+    missing = [k for k in TRAJECTORY_KEYS if k not in out]
+    if missing:
+        raise CorruptFileError(path, f"trajectory file lacks the arrays {missing}")
+    return out
 
 
 def iter_trajectories(
@@ -564,7 +706,7 @@ def save_operator_state(
     path = operator_path(run_dir, participant)
     previous = None
     if path.exists():
-        old = json.loads(path.read_text())
+        old = _read_operator_file(path)
         if old["position"] == position - 1:
             previous = {
                 "position": old["position"],
@@ -581,6 +723,13 @@ def save_operator_state(
         "previous": previous,
     }
     atomic_write_json(path, payload, durable=durable)
+
+
+def _read_operator_file(path: Path) -> dict:
+    data = read_json(path, "the operator state")
+    if not isinstance(data, dict) or not {"position", "trial_id", "state"} <= set(data):
+        raise CorruptFileError(path, "expected an operator state object with position, state")
+    return data
 
 
 def load_operator_state(
@@ -608,7 +757,7 @@ def load_operator_state(
         if after_position is None:
             return None
         raise StorageError(f"{path} is missing but trial position {after_position} is stored")
-    data = json.loads(path.read_text())
+    data = _read_operator_file(path)
     if after_position is None or data["position"] == after_position:
         return data["state"]
     prev = data.get("previous")
@@ -728,8 +877,10 @@ def store_trial(run_dir: str | os.PathLike, row: dict, traj, operator_state) -> 
 __all__ = [
     "CONFIG_FILE",
     "ConfigMismatchError",
+    "CorruptFileError",
     "EncodedTrajectory",
     "RECORD_COLUMNS",
+    "RunLockedError",
     "SPEC_COLUMNS",
     "StorageError",
     "TRAJECTORY_KEYS",
@@ -749,7 +900,10 @@ __all__ = [
     "load_trials",
     "min_clearance_from_obstacles",
     "repair_run",
+    "read_json",
+    "remove_stale_temp_files",
     "rewrite_trials_sorted",
+    "run_lock",
     "save_operator_state",
     "save_trajectory",
     "store_trial",

@@ -16,6 +16,7 @@ use nalgebra::{DMatrix, SymmetricEigen};
 use super::basis::Basis;
 use super::model::{FitMeta, KoopmanModel, ModelInput};
 use crate::error::{ensure_finite, Result, SascError};
+use crate::limits::{ensure_range, MODEL_DT_RANGE};
 use crate::scene::{ACTION_DIM, STATE_DIM};
 
 mod gram;
@@ -148,13 +149,8 @@ impl Edmd {
     /// data; `input` says whether the inputs are the commanded actions or the
     /// applied engine commands.
     pub fn new(basis: Arc<dyn Basis>, dt: f64, input: ModelInput) -> Result<Self> {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(SascError::arg(
-                "dt",
-                "a positive finite period (s)",
-                dt.to_string(),
-            ));
-        }
+        let [dt_lo, dt_hi] = MODEL_DT_RANGE;
+        ensure_range("dt", dt, dt_lo, dt_hi, " s")?;
         let d = basis.dim();
         Ok(Edmd {
             basis,

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::basis::{basis_by_name, Basis};
 use super::kernel::PaperKernel;
 use crate::error::{ensure_finite, Result, SascError};
+use crate::limits::{ensure_range, MODEL_DT_RANGE};
 use crate::scene::{Action, State, ACTION_DIM, STATE_DIM};
 
 /// What the model's input `u` is.
@@ -101,6 +102,8 @@ impl KoopmanModel {
         w: DMatrix<f64>,
         meta: FitMeta,
     ) -> Result<Self> {
+        let [dt_lo, dt_hi] = MODEL_DT_RANGE;
+        ensure_range("dt", dt, dt_lo, dt_hi, " s")?;
         let d = basis.dim();
         if w.nrows() != STATE_DIM || w.ncols() != d {
             return Err(SascError::arg(
@@ -350,10 +353,15 @@ impl KoopmanModel {
                 "`w` must be {STATE_DIM} rows of {d} numbers"
             )));
         }
-        if !(f.dt.is_finite() && f.dt > 0.0) {
+        let terms = basis.term_names();
+        if f.terms != terms {
             return Err(SascError::Format(format!(
-                "dt must be positive, got {}",
-                f.dt
+                "`terms` do not match basis {:?}: expected {} terms {:?}, got {} terms {:?}",
+                f.basis,
+                terms.len(),
+                terms,
+                f.terms.len(),
+                f.terms
             )));
         }
         let w = DMatrix::from_fn(STATE_DIM, d, |i, j| f.w[i][j]);
