@@ -111,8 +111,9 @@ _ABORTS = {
     "batch": "from sasc import _sasc; _sasc.BatchLander(_sasc.preset_layout('open'), 10**7, 0)",
     "record": "from sasc import _sasc; _sasc.LanderCore(_sasc.preset_layout('open'))"
     ".record_start(2**62)",
-    "record_time": "from sasc import _sasc; _sasc.LanderCore(_sasc.preset_layout('open'))"
-    ".record_start(int(1e8 * 50))",
+    # `sasc study run --option max_time_s=1e8` reached record_start and aborted.
+    "study_time": "from sasc import _sasc; from sasc.operators.trial import _max_steps; "
+    "_sasc.LanderCore(_sasc.preset_layout('open')).record_start(_max_steps(1e8))",
 }
 
 
@@ -131,14 +132,10 @@ def test_huge_allocations_raise_instead_of_aborting(case):
     assert "panic" not in r.stderr.lower()
 
 
-def test_study_trial_time_beyond_the_record_limit_is_a_clear_error():
-    # `--option max_time_s=1e8` reached record_start and aborted the study process.
+def test_the_study_default_trial_time_fits_the_record_limit():
     from sasc.operators.trial import _max_steps
 
-    core = _sasc.LanderCore(OPEN)
-    with pytest.raises(InvalidArgumentError, match="max_record_steps"):
-        core.record_start(_max_steps(1e8))
-    core.record_start(_max_steps(60.0))  # the study's default still fits
+    _sasc.LanderCore(OPEN).record_start(_max_steps(60.0))
 
 
 # ----------------------------------------------------------------------------- failure 7

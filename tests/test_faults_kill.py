@@ -8,6 +8,7 @@ the same command; at the end every data file equals the uninterrupted run's.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -23,7 +24,6 @@ from sasc.study.runner import run_study, study_config
 SYNTH = "sasc.study.synthetic:synthetic_trial"
 DEV_SEED = 13  # development seed (< 100): the kill schedule
 N_KILLS = 3
-ARGS = ["--participants", "2", "--trials", "2", "--envs", "open", "passage"]
 N_TRIALS = 16
 
 
@@ -53,11 +53,13 @@ def test_random_kills_then_resume_give_identical_files(tmp_path):
     run = tmp_path / "run"
     src = str(Path(sasc.__file__).resolve().parent.parent)
     env = {**os.environ, "PYTHONPATH": src + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    cmd = [
-        sys.executable, "-m", "sasc.cli", "study", "run", "--out", str(run), *ARGS,
-        "--trial-fn", SYNTH, "--workers", "1", "--no-progress",
-        "--option", "synthetic_delay_s=0.03",
-    ]  # fmt: skip
+    # The runner alone (what `sasc study run` calls), without the CLI's report imports.
+    child = (
+        "import json, sys\n"
+        "from sasc.study.runner import run_study\n"
+        "run_study(sys.argv[1], json.loads(sys.argv[2]), executor='serial', progress=False)\n"
+    )
+    cmd = [sys.executable, "-c", child, str(run), json.dumps(cfg)]
     rng = np.random.default_rng(DEV_SEED)
     kills = 0
     for _ in range(N_KILLS):

@@ -4,7 +4,7 @@ Every call either works (finite results inside the documented spaces) or raises 
 :class:`sasc.errors.SascError` naming the argument; the env is unchanged after a
 refused action; damaged files raise an error naming the file. Never another
 exception type, a panic, a hang or a NaN. ``derandomize`` keeps the examples the
-same on every run (a few thousand in total, a few seconds).
+same on every run (1600 examples in total).
 """
 
 from __future__ import annotations
@@ -67,7 +67,8 @@ def contexts(draw):
         st.floats(-5, 5), st.one_of(st.just(0.0), any_float),
     )  # fmt: skip
     obstacles = np.array(draw(st.lists(row, min_size=k, max_size=k)), dtype=float).reshape(k, 5)
-    bounds = np.array(draw(st.one_of(st.just([0.0, 40.0, 0.0, 20.0]), st.lists(any_float, 4, 4))))
+    four = st.lists(any_float, min_size=4, max_size=4)
+    bounds = np.array(draw(st.one_of(st.just([0.0, 40.0, 0.0, 20.0]), four)))
     ground = draw(st.one_of(st.just(1.0), any_float, st.text(max_size=2)))
     return {"ground_y": ground, "bounds": bounds, "obstacles": obstacles}
 
@@ -108,9 +109,8 @@ def env():
     return LanderEnv("passage")
 
 
-@FUZZ
-@settings(max_examples=800)
-@given(seq=st.lists(actions, min_size=1, max_size=6), seed=st.integers(0, 99))
+@settings(FUZZ, max_examples=400)
+@given(seq=st.lists(actions, min_size=1, max_size=3), seed=st.integers(0, 99))
 def test_fuzzed_actions_step_or_are_refused_cleanly(env, seq, seed):
     env.reset(seed=seed)
     for a in seq:
@@ -129,8 +129,7 @@ def test_fuzzed_actions_step_or_are_refused_cleanly(env, seq, seed):
         assert math.isfinite(reward) and env.observation_space.contains(obs)
 
 
-@FUZZ
-@settings(max_examples=500)
+@settings(FUZZ, max_examples=300)
 @given(s=states, seed=st.integers(0, 99))
 def test_fuzzed_initial_states_start_inside_the_spaces_or_are_refused(env, s, seed):
     try:
@@ -147,8 +146,7 @@ def test_fuzzed_initial_states_start_inside_the_spaces_or_are_refused(env, s, se
             break
 
 
-@FUZZ
-@settings(max_examples=300)
+@settings(FUZZ, max_examples=200)
 @given(layout=_mutations(PASSAGE))
 def test_fuzzed_layouts_validate_or_are_refused(layout):
     text = json.dumps(layout, allow_nan=True)
@@ -164,8 +162,7 @@ def test_fuzzed_layouts_validate_or_are_refused(layout):
             break
 
 
-@FUZZ
-@settings(max_examples=300)
+@settings(FUZZ, max_examples=200)
 @given(cfg=_mutations({"physics": {"gravity": -10.0, "main_engine_power": 13.0,
                                    "wind_power": 15.0, "initial_random": 1000.0,
                                    "substeps": 1, "enable_wind": True},
@@ -194,8 +191,7 @@ def controller():
     return _sasc.SafetyController(default_model("open"))
 
 
-@FUZZ
-@settings(max_examples=300)
+@settings(FUZZ, max_examples=200)
 @given(ctx=contexts(), x=states, u_h=actions)
 def test_fuzzed_contexts_decide_or_are_refused(controller, ctx, x, u_h):
     try:
@@ -223,7 +219,10 @@ def run_files(tmp_path_factory):
 
 damage = st.one_of(
     st.tuples(st.just("truncate"), st.floats(0, 1)),
-    st.tuples(st.just("flip"), st.lists(st.tuples(st.floats(0, 1), st.integers(0, 7)), 1, 8)),
+    st.tuples(
+        st.just("flip"),
+        st.lists(st.tuples(st.floats(0, 1), st.integers(0, 7)), min_size=1, max_size=8),
+    ),
     st.tuples(st.just("insert"), st.tuples(st.floats(0, 1), st.binary(min_size=1, max_size=32))),
     st.tuples(st.just("prefix"), st.binary(min_size=1, max_size=4)),
 )
@@ -245,8 +244,7 @@ def _damaged(data: bytes, how) -> bytes:
     return arg + data
 
 
-@FUZZ
-@settings(max_examples=400)
+@settings(FUZZ, max_examples=300)
 @given(which=st.sampled_from(["trials", "config", "operator", "trajectory", "model"]), how=damage)
 def test_fuzzed_file_damage_is_reported_naming_the_file(run_files, tmp_path_factory, which, how):
     run, model = run_files

@@ -50,15 +50,19 @@ fn absurd_and_misspelt_env_configs_are_refused() {
 
 #[test]
 fn allocation_sizes_are_checked_before_allocating() {
-    let name = arg_name(BatchEnv::new(
+    let batch = BatchEnv::new(Layout::open(), EnvConfig::default(), 10_000_000, 0, 0);
+    let name = arg_name(batch.map(|b| b.len()));
+    assert_eq!(name, "n");
+    let over = BatchEnv::new(
         Layout::open(),
         EnvConfig::default(),
-        10_000_000,
+        MAX_BATCH_ENVS + 1,
         0,
         0,
-    ));
-    assert_eq!(name, "n");
-    assert!(MAX_BATCH_ENVS >= 1024);
+    );
+    assert_eq!(arg_name(over.map(|b| b.len())), "n");
+    let ok = BatchEnv::new(Layout::open(), EnvConfig::default(), 2, 0, 0).unwrap();
+    assert_eq!(ok.len(), 2);
     let e = env();
     let mut rec = Recorder::new();
     assert_eq!(arg_name(rec.start(&e, 1 << 62)), "max_steps");
