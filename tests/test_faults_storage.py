@@ -1,12 +1,18 @@
-"""Regression tests of the storage faults (issue #13, failures 4, 5, 6).
+"""Regression tests of the storage faults (issue #13, failures 4, 5, 6), and fault injection.
 
-Each failed on main before the fix: an emptied table made the run unrecoverable,
-damaged files gave tracebacks without the file name, a killed parent left its
-workers running, temp files stayed, and two writers ran the same trials.
+Each regression test failed on main before the fix: an emptied table made the run
+unrecoverable, damaged files gave tracebacks without the file name, a killed parent
+left its workers running, temp files stayed, and two writers ran the same trials.
+
+Fault injection: a study killed (SIGKILL) at random points resumes byte-identically.
+The kill points are drawn from a development seed: after a random number of stored
+rows plus a random sub-trial delay, so kills land between and inside the writes of a
+trial (trajectory, operator state, row).
 """
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -14,6 +20,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import sasc
 from sasc.study import storage as st
@@ -21,6 +28,8 @@ from sasc.study.runner import run_study, study_config
 
 SYNTH = "sasc.study.synthetic:synthetic_trial"
 N_TRIALS = 16
+DEV_SEED = 13  # development seed (< 100): the kill schedule
+N_KILLS = 3
 
 
 def _config(**options):
@@ -98,7 +107,7 @@ def test_garbage_table_names_file_and_line(reference, tmp_path):
 # ----------------------------------------------------------------------------- failure 5
 
 
-def test_truncated_trajectory_names_the_file(reference, tmp_path):
+def test_truncated_trajectory_names_the_file(reference, tmp_path, capsys):
     run = _copy(reference, tmp_path / "run")
     row = st.load_trials(run)[0]
     path = st.trajectory_path(run, row["trial_id"])
@@ -107,19 +116,18 @@ def test_truncated_trajectory_names_the_file(reference, tmp_path):
         st.load_trajectory(run, row["trial_id"])
     for p in (run / st.TRAJ_DIR).iterdir():  # the report reads a few of them
         p.write_bytes(p.read_bytes()[:100])
-    r = _cli("study", "report", str(run))
-    assert r.returncode == 2 and "truncated or damaged" in r.stderr, r.stderr[-2000:]
-    assert "Traceback" not in r.stderr
+    code, err = _cli(capsys, "study", "report", str(run))
+    assert code == 2 and "truncated or damaged" in err, err[-2000:]
 
 
-def test_truncated_config_names_the_file(reference, tmp_path):
+def test_truncated_config_names_the_file(reference, tmp_path, capsys):
     run = _copy(reference, tmp_path / "run")
     cfg = run / "config.json"
     cfg.write_bytes(cfg.read_bytes()[:40])
     with pytest.raises(st.CorruptFileError, match=r"config\.json: the study configuration"):
         st.load_config(run)
-    r = _cli("study", "run", "--out", str(run), "--no-progress")
-    assert r.returncode == 2 and "config.json" in r.stderr and "Traceback" not in r.stderr
+    code, err = _cli(capsys, "study", "run", "--out", str(run), "--no-progress")
+    assert code == 2 and "config.json: the study configuration is not valid JSON" in err
 
 
 def test_il_eval_does_not_ignore_a_truncated_config(reference, tmp_path):
@@ -171,13 +179,28 @@ def test_damaged_policy_files_name_the_file(tmp_path):
 # ----------------------------------------------------------------------------- failure 6
 
 
-def _cli(*args, **kw):
+def _cli(capsys, *args) -> tuple[int, str]:
+    """``sasc`` in this process (errors must be a message and exit code 2, no traceback)."""
+    from sasc.cli import main
+
+    code = main(list(args))
+    return code, capsys.readouterr().err
+
+
+def _child(run: Path, cfg: dict, workers: int) -> list[str]:
+    """A command running the study into ``run`` as `sasc study run` does, minus the report."""
+    code = (
+        "import json, sys\n"
+        "from sasc.study.runner import run_study\n"
+        "run_study(sys.argv[1], json.loads(sys.argv[2]), workers=int(sys.argv[3]), "
+        "progress=False)\n"
+    )
+    return [sys.executable, "-c", code, str(run), json.dumps(cfg), str(workers)]
+
+
+def _child_env() -> dict:
     src = str(Path(sasc.__file__).resolve().parent.parent)
-    env = {**os.environ, "PYTHONPATH": src + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    cmd = [sys.executable, "-m", "sasc.cli", *args]
-    if kw.get("background"):
-        return subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    return subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    return {**os.environ, "PYTHONPATH": src + os.pathsep + os.environ.get("PYTHONPATH", "")}
 
 
 def _children(pid: int) -> set[int]:
@@ -205,11 +228,8 @@ def _alive(pid: int) -> bool:
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="PR_SET_PDEATHSIG is Linux")
 def test_lock_refuses_second_writer_and_workers_die_with_a_killed_parent(reference, tmp_path):
     run = tmp_path / "run"
-    proc = _cli(
-        "study", "run", "--out", str(run), "--participants", "2", "--trials", "2",
-        "--envs", "open", "passage", "--trial-fn", SYNTH, "--workers", "2", "--no-progress",
-        "--option", "synthetic_delay_s=0.15", background=True,
-    )  # fmt: skip
+    cmd = _child(run, _config(synthetic_delay_s=0.15), workers=2)
+    proc = subprocess.Popen(cmd, env=_child_env(), stdout=subprocess.DEVNULL)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
         if (run / "trials.csv").exists() and len(_children(proc.pid)) >= 3:
@@ -233,3 +253,48 @@ def test_lock_refuses_second_writer_and_workers_die_with_a_killed_parent(referen
     assert res.n_skipped + res.n_run == N_TRIALS
     assert not list(run.rglob("*.tmp"))
     assert _files(run) == _files(reference)
+
+
+# ----------------------------------------------------------------------------- fault injection
+
+
+def _rows(run_dir: Path) -> int:
+    try:
+        return max(0, (run_dir / "trials.csv").read_bytes().count(b"\n") - 1)
+    except FileNotFoundError:
+        return 0
+
+
+def test_random_kills_then_resume_give_identical_files(tmp_path):
+    ref = tmp_path / "ref"
+    cfg = study_config(
+        n_participants=2, trials_per_cell=2, envs=("open", "passage"), trial_fn=SYNTH,
+        options={"synthetic_delay_s": 0.03},
+    )  # fmt: skip
+    run_study(ref, cfg, executor="serial", progress=False)
+
+    run = tmp_path / "run"
+    env, cmd = _child_env(), _child(run, cfg, workers=1)
+    rng = np.random.default_rng(DEV_SEED)
+    kills = 0
+    for _ in range(N_KILLS):
+        target = _rows(run) + int(rng.integers(1, 5))
+        extra = float(rng.uniform(0.0, 0.03))
+        proc = subprocess.Popen(
+            cmd, env=env, start_new_session=True,
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        deadline = time.monotonic() + 120
+        while proc.poll() is None and _rows(run) < target and time.monotonic() < deadline:
+            time.sleep(0.002)
+        time.sleep(extra)
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            kills += 1
+        proc.wait()
+    assert kills >= 2, "the study finished before it could be killed"
+    assert _rows(run) < N_TRIALS
+    res = run_study(run, None, executor="serial", progress=False)  # as the CLI, no report
+    assert res.n_skipped + res.n_run == N_TRIALS and res.n_skipped > 0
+    assert _files(run) == _files(ref)
+    assert not list(run.rglob("*.tmp"))

@@ -101,6 +101,16 @@ def _finite_obs(obs) -> None:
     assert obs.shape == (6,) and np.all(np.isfinite(obs))
 
 
+def _fly_a_little(env, action, steps: int = 5) -> None:
+    """A few steps with a fixed action: observations and rewards stay finite."""
+    for _ in range(steps):
+        obs, reward, term, _, _ = env.step(np.array(action))
+        _finite_obs(obs)
+        assert math.isfinite(reward)
+        if term:
+            break
+
+
 # ----------------------------------------------------------------------------- env
 
 
@@ -138,12 +148,7 @@ def test_fuzzed_initial_states_start_inside_the_spaces_or_are_refused(env, s, se
         assert "initial_state" in str(e)
         return
     assert env.observation_space.contains(obs)
-    for _ in range(5):
-        obs, reward, term, _, _ = env.step(np.array([1.0, 0.0]))
-        _finite_obs(obs)
-        assert math.isfinite(reward)
-        if term:
-            break
+    _fly_a_little(env, [1.0, 0.0])
 
 
 @settings(FUZZ, max_examples=200)
@@ -175,12 +180,7 @@ def test_fuzzed_env_configs_build_or_are_refused(cfg):
         return
     obs, _ = env.reset(seed=5)
     _finite_obs(obs)
-    for _ in range(5):
-        obs, reward, term, _, _ = env.step(np.array([0.3, 0.0]))
-        _finite_obs(obs)
-        assert math.isfinite(reward)
-        if term:
-            break
+    _fly_a_little(env, [0.3, 0.0])
 
 
 # ----------------------------------------------------------------------------- controller
