@@ -92,6 +92,27 @@ def _cmd_study_run(args) -> int:
     return 0
 
 
+def _cmd_study_sweep(args) -> int:
+    from sasc.study.runner import DEFAULT_TRIAL_FN  # noqa: PLC0415
+    from sasc.study.sweep import run_sweep  # noqa: PLC0415
+
+    summary = run_sweep(
+        args.out,
+        args.seeds,
+        n_participants=args.participants,
+        trials_per_cell=args.trials,
+        envs=args.envs,
+        trial_fn=args.trial_fn or DEFAULT_TRIAL_FN,
+        options=dict(args.option or []),
+        executor=args.executor,
+        workers=args.workers,
+        address=args.address,
+        progress=not args.no_progress,
+    )
+    print(f"sweep over {len(summary['seeds'])} seeds: {args.out}/sweep.md, {args.out}/sweep.json")
+    return 0
+
+
 def _cmd_study_report(args) -> int:
     from sasc.analysis.report import write_report  # noqa: PLC0415
 
@@ -108,7 +129,7 @@ def _add_study(subparsers) -> None:
     from sasc.study.runner import DEFAULT_TRIAL_FN  # noqa: PLC0415
 
     study = subparsers.add_parser("study", help="run and analyse the paper's user study")
-    sub = study.add_subparsers(dest="study_command", metavar="{run,report}")
+    sub = study.add_subparsers(dest="study_command", metavar="{run,sweep,report}")
     sub.required = True
     run = sub.add_parser(
         "run",
@@ -141,6 +162,24 @@ def _add_study(subparsers) -> None:
     else:
         add_study_il_options(run)
     run.set_defaults(func=_cmd_study_run)
+    sweep = sub.add_parser(
+        "sweep",
+        help="run the protocol per population seed; figures as mean +- sd over seeds",
+        description="One resumable study per seed in OUT/seed_S, then OUT/sweep.md and "
+        "OUT/sweep.json (docs/study.md). Headline seeds: 101 202 303 404 505.",
+    )
+    sweep.add_argument("--seeds", type=int, nargs="+", required=True, help="population seeds")
+    sweep.add_argument("--out", required=True, help="sweep directory (created or resumed)")
+    sweep.add_argument("--participants", type=_positive_int, default=20, help="even (20)")
+    sweep.add_argument("--trials", type=_positive_int, default=10, help="per env per paradigm")
+    sweep.add_argument("--envs", nargs="+", choices=ENVS, help="environments (all three)")
+    sweep.add_argument("--workers", type=_positive_int, default=None, help="local processes")
+    sweep.add_argument("--executor", choices=("local", "ray"), default="local")
+    sweep.add_argument("--address", default=None, help="Ray cluster address (--executor ray)")
+    sweep.add_argument("--trial-fn", help=f"module:attr of the trial function ({DEFAULT_TRIAL_FN})")
+    sweep.add_argument("--option", type=_option, action="append", metavar="KEY=VALUE")
+    sweep.add_argument("--no-progress", action="store_true", help="no progress bars")
+    sweep.set_defaults(func=_cmd_study_sweep)
     report = sub.add_parser("report", help="rebuild the report of a run directory")
     report.add_argument("run_dir", help="run directory")
     report.set_defaults(func=_cmd_study_report)
