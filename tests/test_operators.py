@@ -208,6 +208,30 @@ def test_operator_held_back_at_a_passage_aims_afresh():
         OperatorParams(reaim_s=0.0)
 
 
+def test_operator_races_to_the_line_fast_and_tilted():
+    # The dash: within dash_dist of the line (past every static obstacle) it flies flat
+    # out at up to dash_tilt_deg, so it crosses faster and more tilted than without.
+    from sasc.operators.trial import fly_layout, trial_core
+
+    calm = {"motor_noise": 0.0, "bang_bang": 0.0, "lapse_rate": 0.0, "overgain": 1.0}
+    calm |= {"a_main_belief": 1.0, "b_side_belief": 1.0, "cruise_speed": 2.0, "sprint": 0.0}
+    core = trial_core("open")
+    ends = {}
+    for dash in (0.0, 12.0):
+        op = SimulatedOperator(OperatorParams(dash_dist=dash, dash_tilt_deg=60.0, **calm))
+        outcome, traj = fly_layout(core, op, 7, 60.0)
+        assert outcome == "success"
+        s = traj["states"][-1]
+        ends[dash] = (math.hypot(s[3], s[4]), abs(math.degrees(s[2])), traj["t"][-1])
+    assert ends[12.0][0] > 2.5 * ends[0.0][0] and ends[12.0][0] > 12.0
+    assert ends[12.0][1] > 30.0 > ends[0.0][1]
+    assert ends[12.0][2] < ends[0.0][2]
+    with pytest.raises(InvalidArgumentError):
+        OperatorParams(dash_dist=-1.0)
+    with pytest.raises(InvalidArgumentError):
+        OperatorParams(dash_tilt_deg=95.0)
+
+
 def test_operator_state_round_trip():
     op = SimulatedOperator(make_participant(0, 0))
     op.observe(Transition((0, 5, 0, 0, 0, 0), (1.0, 0.9), (0, 5, 0, 0, 0.17, -0.09)))

@@ -1,59 +1,142 @@
-"""Calibrating the population against the paper's user-only results (Section 4.3).
+"""Calibrating the population distribution against the paper's user-only figures.
 
 Only the *naive user-only* arm is fitted: Group A ("user-only first") flew each env
-under user-only control before any shared control, succeeding in 67% (Env 1, open),
-35% (Env 2, moving) and 0% (Env 3, passage) of trials, 34% overall (Table 2). The
-shared-control arm and the training effect (Group B's user-only trials) are then
-predictions of the model, not fits.
+under user-only control before any shared control. The targets are the paper's
+Table 2 *first* success per env (67 / 35 / 0 %) and Table 1's user-only path length,
+trial time, final speed and final heading per env, read from
+:mod:`sasc.analysis.paper`. The shared arm, the second block and the training effect
+are predictions of the model, never fitted; only development seeds are flown
+(:func:`sasc.seeds.require_development`).
 
-:func:`naive_user_success` replays Group A's user-only block — every participant flies
-10 trials per env, envs in a counterbalanced order, its skill carried across trials —
-and :func:`calibrate` runs a coarse grid search over :class:`PopulationConfig` knobs,
-scoring the per-env success rates against :data:`TARGETS`. Rerun with
-``python -m sasc.operators.calibration``.
+The objective is an *expected value over population draws*: every evaluation flies
+the same development draws (seeds) of ``n`` participants through Group A's block, and
+averages each draw's figures. Draws share their random numbers between evaluations
+(common random numbers: a trait's standard-normal or uniform draw is fixed, only its
+distribution's parameters move), so a derivative-free optimiser
+(:func:`scipy.optimize.minimize`, Nelder-Mead with bounds) can follow differences far
+smaller than one evaluation's standard error. Each draw's flights are cached on disk,
+so a rerun resumes; draws are independent tasks for the local or Ray executor.
+
+``python -m sasc.operators.calibration --out DIR`` (docs/operators.md).
 """
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 import json
 import math
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from sasc.analysis.paper import paper_table1, paper_table2
+from sasc.analysis.tables import TABLE1_METRICS
 from sasc.errors import InvalidArgumentError
 from sasc.operators.population import PopulationConfig, make_population
 from sasc.operators.simulated import SimulatedOperator
 from sasc.operators.trial import ENV_IDS, fly_layout, trial_core
+from sasc.seeds import DEVELOPMENT_SEEDS, require_development
 
 #: Paper Table 2, "user-only first": success rate per env of naive operators.
-TARGETS = {"open": 0.67, "moving": 0.35, "passage": 0.00}
-#: Paper Table 2 overall naive rate and Fig. 4 rate over all user-only trials.
-TARGET_NAIVE_ALL = 0.34
-TARGET_USER_ALL = 0.385
+TARGETS = {e: paper_table2(e)["first"] for e in ENV_IDS}
+#: Paper Table 1, user-only: (mean, sd) per metric per env.
+TABLE1_TARGETS = {m: {e: paper_table1(m, e, "user") for e in ENV_IDS} for m in TABLE1_METRICS}
+#: Scale of a success residual in the objective: the 5-point target tolerance (#10).
+SUCCESS_SCALE = 0.05
 
 # The 6 orders of the 3 envs, cycled over participants (counterbalancing).
 _ORDERS = list(itertools.permutations(ENV_IDS))
 
 
 @dataclass(frozen=True)
-class CalibrationPoint:
-    """One evaluated population config.
+class Knob:
+    """One fitted parameter of :class:`PopulationConfig`.
 
     Attributes:
-        config: The population config.
-        success: Naive user-only success rate per env.
-        se: Standard error of each rate, clustered by participant (the sd of the
-            participants' own rates over sqrt(n)), so it counts between-participant
-            spread, not only the binomial noise of the trials.
-        score: Sum of squared deviations from :data:`TARGETS`.
+        field: The config field.
+        low, high: Search bounds of the fitted value.
+        half_width: For a ``(low, high)`` range field, the fitted value is the range's
+            centre and the range is ``centre -+ half_width`` (clipped at 0); None for a
+            scalar field.
     """
 
-    config: PopulationConfig
-    success: dict[str, float]
-    se: dict[str, float]
-    score: float
+    field: str
+    low: float
+    high: float
+    half_width: float | None = None
+
+    def get(self, cfg: PopulationConfig) -> float:
+        v = getattr(cfg, self.field)
+        return float(v) if self.half_width is None else 0.5 * (v[0] + v[1])
+
+    def set(self, cfg: PopulationConfig, value: float) -> PopulationConfig:
+        if self.half_width is None:
+            return replace(cfg, **{self.field: float(value)})
+        lo = max(0.0, value - self.half_width)
+        return replace(cfg, **{self.field: (lo, max(lo, value + self.half_width))})
+
+
+#: The fitted parameters: what makes naive people fail (lapses, aiming through a gap),
+#: how fast and how high they fly (cruise speed, height) and how they race to the line.
+KNOBS: tuple[Knob, ...] = (
+    Knob("lapse_median", 0.03, 0.4),
+    Knob("aim_sd_range", 0.5, 3.0, 0.5),
+    Knob("speed_median", 0.8, 3.5),
+    Knob("dash_dist_range", 0.0, 20.0, 8.0),
+    Knob("dash_tilt_range", 20.0, 80.0, 20.0),
+    Knob("height_range", 2.0, 9.0, 2.5),
+)
+
+
+def fly_draw(
+    config: PopulationConfig | None = None,
+    n: int = 10,
+    seed: int = 0,
+    trials_per_env: int = 10,
+    max_time_s: float = 60.0,
+) -> list[dict[str, dict[str, Any]]]:
+    """Group A's user-only block, flown by one population draw.
+
+    Every participant flies ``trials_per_env`` trials per env, envs in one of the six
+    orders (cycled over participants), its skill carried across all its trials (so
+    later envs are flown with some practice, as in the paper).
+
+    Args:
+        config: Trait distributions (default: the calibrated defaults).
+        n: Participants.
+        seed: Population seed (also seeds the episodes); a development seed.
+        trials_per_env: Trials per env per participant (paper: 10).
+        max_time_s: Trial time limit (s).
+
+    Returns:
+        One dict per participant: env key -> ``{"wins": successes, "table1": [[path
+        length, trial time, final speed, final heading], ...] of its successful trials}``.
+    """
+    from sasc.study.storage import trial_metrics  # noqa: PLC0415
+
+    require_development(seed, "seed")
+    if n < 1 or trials_per_env < 1:
+        raise InvalidArgumentError("n and trials_per_env must be >= 1")
+    out = []
+    for p in make_population(n, seed, config):
+        op = SimulatedOperator(p)
+        cells: dict[str, dict[str, Any]] = {k: {"wins": 0, "table1": []} for k in ENV_IDS}
+        for e_i, key in enumerate(_ORDERS[p.participant % len(_ORDERS)]):
+            core = trial_core(key)
+            for t in range(trials_per_env):
+                ep_seed = seed * 100_000 + p.participant * 1000 + e_i * 100 + t
+                outcome, traj = fly_layout(core, op, ep_seed, max_time_s)
+                if outcome == "success":
+                    m = trial_metrics(traj, outcome, clearance=traj["clearance"])
+                    cells[key]["wins"] += 1
+                    cells[key]["table1"].append([m[k] for k in TABLE1_METRICS])
+        out.append(cells)
+    return out
 
 
 def naive_user_block(
@@ -62,43 +145,10 @@ def naive_user_block(
     seed: int = 0,
     trials_per_env: int = 10,
     max_time_s: float = 60.0,
-    envs: Sequence[str] = tuple(ENV_IDS),
 ) -> list[dict[str, int]]:
-    """Successes per participant per env of a naive population flying user-only.
-
-    This replays Group A's block: every participant flies ``trials_per_env`` trials per
-    env, envs in one of the six orders (cycled over participants), its skill carried
-    across all its trials (so later envs are flown with some practice, as in the paper).
-
-    Args:
-        config: Trait distributions (default: the calibrated defaults).
-        n: Participants.
-        seed: Population seed (also seeds the episodes).
-        trials_per_env: Trials per env per participant (paper: 10).
-        max_time_s: Trial time limit (s).
-        envs: Env keys to fly.
-
-    Returns:
-        One dict per participant: env key -> successes out of ``trials_per_env``.
-    """
-    if n < 1 or trials_per_env < 1:
-        raise InvalidArgumentError("n and trials_per_env must be >= 1")
-    for k in envs:
-        if k not in ENV_IDS:
-            raise InvalidArgumentError(f"envs must be among {sorted(ENV_IDS)}, got {k!r}")
-    out = []
-    for p in make_population(n, seed, config):
-        op = SimulatedOperator(p)
-        wins = dict.fromkeys(envs, 0)
-        order = [k for k in _ORDERS[p.participant % len(_ORDERS)] if k in wins]
-        for e_i, key in enumerate(order):
-            core = trial_core(key)
-            for t in range(trials_per_env):
-                ep_seed = seed * 100_000 + p.participant * 1000 + e_i * 100 + t
-                outcome, _ = fly_layout(core, op, ep_seed, max_time_s)
-                wins[key] += outcome == "success"
-        out.append(wins)
-    return out
+    """Successes per participant per env of :func:`fly_draw` (arguments as there)."""
+    draw = fly_draw(config, n, seed, trials_per_env, max_time_s)
+    return [{k: c["wins"] for k, c in p.items()} for p in draw]
 
 
 def block_rates(
@@ -125,165 +175,306 @@ def block_rates(
     return rate, se
 
 
-def naive_user_success(
-    config: PopulationConfig | None = None,
-    n: int = 10,
-    seed: int = 0,
-    trials_per_env: int = 10,
-    max_time_s: float = 60.0,
-    envs: Sequence[str] = tuple(ENV_IDS),
-) -> dict[str, float]:
-    """Success rate per env of a naive population flying user-only (Group A's block).
-
-    Arguments as :func:`naive_user_block`.
+def draw_figures(draw: Sequence[Mapping[str, Mapping[str, Any]]], trials_per_env: int) -> dict:
+    """One draw's calibration figures: success per env and Table 1 means per env.
 
     Returns:
-        Env key -> success rate.
+        ``{"success": {env: rate}, "table1": {metric: {env: mean or None}}}`` (None:
+        no successful trial in that env).
     """
-    block = naive_user_block(config, n, seed, trials_per_env, max_time_s, envs)
-    return block_rates(block, trials_per_env)[0]
+    block = [{k: c["wins"] for k, c in p.items()} for p in draw]
+    success = block_rates(block, trials_per_env)[0]
+    table1: dict[str, dict[str, float | None]] = {}
+    for j, m in enumerate(TABLE1_METRICS):
+        table1[m] = {}
+        for e in ENV_IDS:
+            vals = [row[j] for p in draw for row in p[e]["table1"]]
+            table1[m][e] = float(np.mean(vals)) if vals else None
+    return {"success": success, "table1": table1}
 
 
-def score(success: Mapping[str, float]) -> float:
-    """Sum of squared deviations of per-env success from :data:`TARGETS`."""
-    return float(sum((success[k] - TARGETS[k]) ** 2 for k in success if k in TARGETS))
+def _mean_se(values: Sequence[float | None]) -> tuple[float | None, float | None]:
+    v = [x for x in values if x is not None]
+    if not v:
+        return None, None
+    se = float(np.std(v, ddof=1) / math.sqrt(len(v))) if len(v) > 1 else None
+    return float(np.mean(v)), se
 
 
-def _evaluate(args: tuple[PopulationConfig, dict[str, Any]]) -> CalibrationPoint:
-    cfg, kwargs = args
-    block = naive_user_block(cfg, **kwargs)
-    rate, se = block_rates(block, kwargs.get("trials_per_env", 10))
-    return CalibrationPoint(cfg, rate, se, score(rate))
+def expected_figures(per_draw: Sequence[dict]) -> dict:
+    """Mean over draws of each figure and its standard error (sd over draws / sqrt(k)).
+
+    Returns:
+        ``{"success": {env: (mean, se)}, "table1": {metric: {env: (mean, se)}}}``;
+        a Table 1 figure is averaged over the draws where it is defined.
+    """
+    return {
+        "success": {e: _mean_se([d["success"][e] for d in per_draw]) for e in ENV_IDS},
+        "table1": {
+            m: {e: _mean_se([d["table1"][m][e] for d in per_draw]) for e in ENV_IDS}
+            for m in TABLE1_METRICS
+        },
+    }
+
+
+def residuals(expected: dict) -> dict[str, float]:
+    """Standardised deviations from the paper: success in units of
+    :data:`SUCCESS_SCALE`, Table 1 in units of the paper's sd.
+
+    Table 1 counts only in envs where the paper's first block had successful trials
+    (its passage user-only row comes from the second block, which is never fitted),
+    and only where ours is defined.
+    """
+    out = {}
+    for e, (m, _) in expected["success"].items():
+        out[f"success/{e}"] = (m - TARGETS[e]) / SUCCESS_SCALE
+    for metric, per_env in expected["table1"].items():
+        for e, (m, _) in per_env.items():
+            if m is not None and TARGETS[e] > 0:
+                mean, sd = TABLE1_TARGETS[metric][e]
+                out[f"{metric}/{e}"] = (m - mean) / sd
+    return out
+
+
+def objective(expected: dict) -> float:
+    """Sum of squared :func:`residuals` (the calibration minimises it)."""
+    return float(sum(r * r for r in residuals(expected).values()))
+
+
+def _draw_task(cfg: dict, seed: int, n: int, trials: int, max_time_s: float) -> list:
+    return fly_draw(PopulationConfig.from_dict(cfg), n, seed, trials, max_time_s)
+
+
+class Evaluator:
+    """Evaluates population configs over fixed development draws, caching each draw.
+
+    Args:
+        cache_dir: Directory of cached draws (``<sha1>.json``; created).
+        seeds: Development population seeds, one draw each.
+        n: Participants per draw.
+        trials_per_env: Trials per env per participant.
+        max_time_s: Trial time limit (s).
+        executor: An open :class:`sasc.study.executors.Executor` (None: in-process).
+    """
+
+    def __init__(
+        self,
+        cache_dir: str | os.PathLike,
+        seeds: Sequence[int],
+        n: int,
+        trials_per_env: int,
+        max_time_s: float = 60.0,
+        executor: Any = None,
+    ) -> None:
+        if not seeds:
+            raise InvalidArgumentError("seeds must name at least one development seed")
+        self.seeds = [require_development(s, "seeds") for s in seeds]
+        if n < 1 or trials_per_env < 1:
+            raise InvalidArgumentError("n and trials_per_env must be >= 1")
+        self.n, self.trials, self.max_time_s = int(n), int(trials_per_env), float(max_time_s)
+        self.cache = Path(cache_dir)
+        self.cache.mkdir(parents=True, exist_ok=True)
+        self.executor = executor
+        self.n_flown = 0  # draws flown (not read from the cache) by this evaluator
+
+    def _path(self, cfg: dict, seed: int) -> Path:
+        key = json.dumps([cfg, seed, self.n, self.trials, self.max_time_s], sort_keys=True)
+        return self.cache / f"{hashlib.sha1(key.encode()).hexdigest()}.json"
+
+    def draws(self, config: PopulationConfig) -> list[list]:
+        """Every seed's :func:`fly_draw` for ``config`` (from the cache where stored)."""
+        from sasc.study.storage import atomic_write_bytes  # noqa: PLC0415
+
+        cfg = config.to_dict()
+        out: dict[int, list] = {}
+        todo = []
+        for s in self.seeds:
+            path = self._path(cfg, s)
+            if path.exists():
+                out[s] = json.loads(path.read_text())
+            else:
+                todo.append(s)
+        args = [(cfg, s, self.n, self.trials, self.max_time_s) for s in todo]
+        if self.executor is None:
+            results = [(a[1], _draw_task(*a)) for a in args]
+        else:
+            for a in args:
+                self.executor.submit(a[1], _draw_task, *a)
+            results = [self.executor.next_done() for _ in args]
+        for s, draw in results:
+            atomic_write_bytes(self._path(cfg, s), json.dumps(draw).encode())
+            out[s] = draw
+            self.n_flown += 1
+        return [out[s] for s in self.seeds]
+
+    def expected(self, config: PopulationConfig) -> dict:
+        """:func:`expected_figures` of ``config`` over the evaluator's draws."""
+        return expected_figures([draw_figures(d, self.trials) for d in self.draws(config)])
+
+
+def _clip_x(x: np.ndarray, knobs: Sequence[Knob]) -> np.ndarray:
+    return np.array([min(max(v, k.low), k.high) for v, k in zip(x, knobs, strict=True)])
+
+
+def config_at(x: Sequence[float], base: PopulationConfig, knobs: Sequence[Knob] = KNOBS):
+    """``base`` with each knob set to the matching value of ``x`` (clipped to bounds)."""
+    cfg = base
+    for k, v in zip(knobs, _clip_x(np.asarray(x, dtype=float), knobs), strict=True):
+        cfg = k.set(cfg, float(round(v, 6)))  # rounded: stable cache keys
+    return cfg
 
 
 def calibrate(
-    grid: Mapping[str, Sequence[Any]],
+    evaluator: Evaluator,
     base: PopulationConfig | None = None,
-    workers: int = 1,
-    **kwargs: Any,
-) -> list[CalibrationPoint]:
-    """Grid search over population knobs; best first.
+    knobs: Sequence[Knob] = KNOBS,
+    max_evals: int = 40,
+    progress: bool = True,
+) -> dict:
+    """Minimise :func:`objective` over ``knobs`` with bounded Nelder-Mead.
 
-    Every point flies the same seeded participants and episodes (common random
-    numbers: a trait's standard-normal or uniform draw is shared, only its
-    distribution changes), so differences between points are far less noisy than
-    each point's own standard error.
-
-    Args:
-        grid: Knob name (a :class:`PopulationConfig` field) -> values to try (floats,
-            or ``(low, high)`` tuples for range knobs).
-        base: Config the grid modifies (default: the current defaults).
-        workers: Processes to evaluate points in (1: in this process).
-        **kwargs: Passed to :func:`naive_user_block`.
+    The first simplex steps 25% of each knob's range from the ``base`` point. Every
+    evaluation flies (or reads from the cache) all the evaluator's draws.
 
     Returns:
-        Every evaluated point, sorted by score (ties keep grid order).
+        ``{"x": {field: value}, "config": dict, "objective", "expected", "history":
+        [{"x", "objective"}], "n_evals"}`` of the best point.
     """
+    from scipy.optimize import minimize  # noqa: PLC0415
+    from tqdm.auto import tqdm  # noqa: PLC0415
+
     base = base or PopulationConfig()
-    names = list(grid)
-    for name in names:
-        if not hasattr(base, name):
-            raise InvalidArgumentError(f"unknown PopulationConfig knob {name!r}")
-    if workers < 1:
-        raise InvalidArgumentError(f"workers must be >= 1, got {workers}")
-    jobs = [
-        (
-            replace(
-                base,
-                **{
-                    k: tuple(v) if isinstance(v, list) else v
-                    for k, v in zip(names, values, strict=True)
-                },
-            ),
-            dict(kwargs),
+    if max_evals < 1:
+        raise InvalidArgumentError(f"max_evals must be >= 1, got {max_evals}")
+    x0 = np.array([k.get(base) for k in knobs])
+    span = np.array([k.high - k.low for k in knobs])
+    simplex = [x0] + [
+        _clip_x(
+            x0 + np.eye(len(knobs))[i] * 0.25 * span * (1 if x0[i] < knobs[i].high else -1), knobs
         )
-        for values in itertools.product(*(grid[k] for k in names))
+        for i in range(len(knobs))
     ]
-    if workers == 1:
-        points = [_evaluate(j) for j in jobs]
-    else:
-        import multiprocessing as mp
+    history: list[dict] = []
+    bar = tqdm(total=max_evals, unit="eval", desc="calibration", disable=not progress)
 
-        with mp.get_context("spawn").Pool(workers) as pool:
-            points = pool.map(_evaluate, jobs, chunksize=1)
-    points.sort(key=lambda pt: pt.score)
-    return points
+    def f(x: np.ndarray) -> float:
+        cfg = config_at(x, base, knobs)
+        value = objective(evaluator.expected(cfg))
+        history.append({"x": [k.get(cfg) for k in knobs], "objective": value})
+        best = min(h["objective"] for h in history)
+        bar.update(1)
+        bar.set_postfix(objective=f"{value:.2f}", best=f"{best:.2f}")
+        return value
+
+    bounds = [(k.low, k.high) for k in knobs]
+    try:
+        minimize(
+            f,
+            x0,
+            method="Nelder-Mead",
+            bounds=bounds,
+            options={
+                "maxfev": max_evals,
+                "initial_simplex": np.array(simplex),
+                "xatol": 1e-3,
+                "fatol": 1e-3,
+            },  # fmt: skip
+        )
+    finally:
+        bar.close()
+    best = min(history, key=lambda h: h["objective"])
+    cfg = config_at(best["x"], base, knobs)
+    return {
+        "x": {k.field: v for k, v in zip(knobs, best["x"], strict=True)},
+        "config": cfg.to_dict(),
+        "objective": best["objective"],
+        "expected": evaluator.expected(cfg),
+        "history": history,
+        "n_evals": len(history),
+    }
 
 
-#: Stage 1 of the documented search (docs/operators.md): knob -> values, flown by
-#: 12 participants x 10 trials per env (120 trials per env per point).
-COARSE_GRID: dict[str, list[Any]] = {
-    "aim_sd_range": [(0.3, 1.0), (0.6, 1.6), (1.0, 2.0)],
-    "prior_weight_range": [(30.0, 120.0), (60.0, 240.0)],
-    "lapse_median": [0.08, 0.16],
-    "margin_range": [(0.8, 2.0), (0.4, 1.2)],
-}
-#: Stage 2: a finer grid around the best coarse point, 24 participants per point.
-FINE_GRID: dict[str, list[Any]] = {
-    "practice_tau_range": [(150.0, 450.0), (300.0, 900.0)],
-    "lapse_median": [0.08, 0.12, 0.16],
-}
-#: Both stages, in order.
-STAGES = {"coarse": (COARSE_GRID, 12), "fine": (FINE_GRID, 24)}
-#: Back-compatible name: the first stage.
-GRID = COARSE_GRID
+def format_figures(expected: dict) -> str:
+    """Markdown table: ours (mean ± SE over draws) beside the paper, per env."""
+
+    def cell(ms: tuple, scale: float = 1.0) -> str:
+        m, se = ms
+        if m is None:
+            return "n/a"
+        return f"{scale * m:.1f}" + ("" if se is None else f" ± {scale * se:.1f}")
+
+    rows = ["| figure | " + " | ".join(ENV_IDS) + " |", "|---|" + "---|" * len(ENV_IDS)]
+    ours = [cell(expected["success"][e], 100) for e in ENV_IDS]
+    rows.append("| user-only first success (%), ours | " + " | ".join(ours) + " |")
+    rows.append("| paper | " + " | ".join(f"{100 * TARGETS[e]:.0f}" for e in ENV_IDS) + " |")
+    for m, name in TABLE1_METRICS.items():
+        ours = [cell(expected["table1"][m][e]) for e in ENV_IDS]
+        rows.append(f"| {name}, ours | " + " | ".join(ours) + " |")
+        paper = [f"{TABLE1_TARGETS[m][e][0]:.1f} ± {TABLE1_TARGETS[m][e][1]:.1f}" for e in ENV_IDS]
+        rows.append("| paper (mean ± sd) | " + " | ".join(paper) + " |")
+    return "\n".join(rows)
 
 
-def _fmt(d: Mapping[str, float]) -> dict[str, float]:
-    return {k: round(v, 3) for k, v in d.items()}
-
-
-def main(argv: Sequence[str] | None = None) -> None:
-    """Rerun one stage of the documented calibration, or check the defaults.
-
-    Prints JSON lines, best first: the stage's knobs, success and standard error per
-    env, the overall naive rate and the score.
-    """
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run (or resume) the calibration, or ``--check`` the defaults; writes DIR/result.json."""
     import argparse
 
+    from sasc.study.executors import make_executor  # noqa: PLC0415
+    from sasc.study.storage import atomic_write_bytes  # noqa: PLC0415
+
     ap = argparse.ArgumentParser(prog="python -m sasc.operators.calibration")
-    ap.add_argument("--stage", choices=[*STAGES, "check"], default="coarse")
-    ap.add_argument("--participants", type=int, default=None, help="default: the stage's")
+    ap.add_argument("--out", required=True, help="directory: cache/ of draws, result.json")
+    ap.add_argument("--draws", type=int, default=4, help="population draws (dev seeds 0..)")
+    ap.add_argument("--seeds", type=int, nargs="+", help="development seeds (overrides --draws)")
+    ap.add_argument("--participants", type=int, default=10, help="per draw (paper group A: 10)")
     ap.add_argument("--trials", type=int, default=10, help="trials per env per participant")
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--top", type=int, default=10)
+    ap.add_argument("--max-evals", type=int, default=40)
+    ap.add_argument("--check", action="store_true", help="evaluate the defaults only")
+    ap.add_argument("--executor", choices=("local", "ray"), default="local")
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--address", default=None, help="Ray cluster address")
+    ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
-    if a.stage == "check":
-        # The defaults alone, on a fresh seed: the calibration's out-of-sample check.
-        grid: Mapping[str, Sequence[Any]] = {"lapse_median": [PopulationConfig().lapse_median]}
-        n = a.participants or 40
-    else:
-        grid, n = STAGES[a.stage]
-        n = a.participants or n
-    if not grid:
-        raise SystemExit(f"stage {a.stage!r} has an empty grid")
-    pts = calibrate(grid, workers=a.workers, n=n, trials_per_env=a.trials, seed=a.seed)
-    for pt in pts[: a.top]:
-        knobs = {k: getattr(pt.config, k) for k in grid}
-        overall = sum(pt.success.values()) / len(pt.success)
-        line = {"knobs": knobs, "success": _fmt(pt.success), "se": _fmt(pt.se)}
-        line |= {"overall": round(overall, 3), "score": round(pt.score, 4)}
-        print(json.dumps(line), flush=True)
+    seeds = a.seeds if a.seeds else list(DEVELOPMENT_SEEDS[: a.draws])
+    out = Path(a.out)
+    with make_executor(a.executor, a.workers, a.address) as ex:
+        ev = Evaluator(out / "cache", seeds, a.participants, a.trials, executor=ex)
+        if a.check:
+            exp = ev.expected(PopulationConfig())
+            result = {"config": PopulationConfig().to_dict(), "expected": exp}
+            result["objective"] = objective(exp)
+        else:
+            result = calibrate(ev, max_evals=a.max_evals, progress=not a.no_progress)
+    result["settings"] = {"seeds": seeds, "participants": a.participants, "trials": a.trials}
+    result["residuals"] = residuals(result["expected"])
+    name = "check.json" if a.check else "result.json"
+    atomic_write_bytes(out / name, json.dumps(result, indent=1).encode())
+    print(f"objective {result['objective']:.3f}; {out / name}")
+    if not a.check:
+        print("fitted: " + json.dumps({k: round(v, 4) for k, v in result["x"].items()}))
+    print(format_figures(result["expected"]))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())
 
 
 __all__ = [
-    "COARSE_GRID",
-    "FINE_GRID",
-    "GRID",
-    "STAGES",
+    "KNOBS",
+    "SUCCESS_SCALE",
+    "TABLE1_TARGETS",
     "TARGETS",
-    "TARGET_NAIVE_ALL",
-    "TARGET_USER_ALL",
-    "CalibrationPoint",
-    "calibrate",
+    "Evaluator",
+    "Knob",
     "block_rates",
+    "calibrate",
+    "config_at",
+    "draw_figures",
+    "expected_figures",
+    "fly_draw",
     "main",
     "naive_user_block",
-    "naive_user_success",
-    "score",
+    "objective",
+    "residuals",
 ]

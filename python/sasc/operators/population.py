@@ -48,6 +48,8 @@ class PopulationConfig:
         practice_tau_range: Flight time over which naive flaws fade (s).
         anticipation_range: Naive share of the delay compensated by extrapolation.
         sprint_range: Extra speed at the finish line (multiple of the cruise speed).
+        dash_dist_range: Distance before the line at which it races flat out (m).
+        dash_tilt_range: Tilt it accepts in that dash (deg).
     """
 
     overgain_median: float = 0.1
@@ -71,6 +73,8 @@ class PopulationConfig:
     practice_tau_range: tuple[float, float] = (300.0, 900.0)
     anticipation_range: tuple[float, float] = (0.0, 0.6)
     sprint_range: tuple[float, float] = (0.0, 1.5)
+    dash_dist_range: tuple[float, float] = (0.0, 16.0)
+    dash_tilt_range: tuple[float, float] = (30.0, 70.0)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -143,6 +147,9 @@ def make_participant(
         wait_prob=uni((0.0, 0.4)),
         anticipation=uni(c.anticipation_range),
         sprint=uni(c.sprint_range),
+        # New traits are drawn last, so the earlier traits keep their random numbers.
+        dash_dist=uni(c.dash_dist_range),
+        dash_tilt_deg=min(90.0, uni(c.dash_tilt_range)),
     )
 
 

@@ -73,6 +73,10 @@ class OperatorParams:
         reaim_s: Flight time without 1 m of progress after which it aims afresh
             through the gaps (a new aiming error): held back in front of a passage,
             people try another height rather than pushing at the same one.
+        dash_dist: Distance before the finish line (m) at which, once past every
+            static obstacle, it races flat out for the line (0: never): people race
+            to the line and cross it fast and tilted.
+        dash_tilt_deg: Tilt it accepts during that dash (deg): a late, hard tilt.
     """
 
     participant: int = 0
@@ -99,6 +103,8 @@ class OperatorParams:
     anticipation: float = 0.5
     sprint: float = 0.5
     reaim_s: float = 6.0
+    dash_dist: float = 0.0
+    dash_tilt_deg: float = 45.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -107,7 +113,7 @@ class OperatorParams:
                 raise InvalidArgumentError(f"OperatorParams.{f.name} must be finite, got {v}")
         positive = ("delay_s", "lapse_s", "cruise_speed", "max_tilt_deg", "cruise_height")
         positive += ("a_main_belief", "b_side_belief", "prior_weight_s", "practice_tau_s")
-        positive += ("reaim_s",)
+        positive += ("reaim_s", "dash_tilt_deg")
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise InvalidArgumentError(f"OperatorParams.{name} must be > 0")
@@ -118,6 +124,8 @@ class OperatorParams:
             raise InvalidArgumentError("OperatorParams.tick_steps must be >= 1")
         if self.overgain < 1.0 or self.motor_noise < 0 or self.lapse_rate < 0:
             raise InvalidArgumentError("overgain must be >= 1, motor_noise/lapse_rate >= 0")
+        if self.dash_dist < 0.0 or self.dash_tilt_deg > 90.0:
+            raise InvalidArgumentError("dash_dist must be >= 0 and dash_tilt_deg <= 90")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form."""
@@ -140,6 +148,7 @@ _K_V = 1.2  # velocity error -> acceleration
 _K_TH = 2.0  # tilt error -> spin rate
 _K_OM = 4.0  # spin-rate error -> angular acceleration
 _DODGE_HORIZON_S = 3.0
+_DASH_SPEED = 40.0  # m/s wanted in the dash to the line: "flat out", never reached
 
 
 class SimulatedOperator:
@@ -167,6 +176,7 @@ class SimulatedOperator:
         self._tick = params.tick_steps
         self._period = params.tick_steps * DT
         self._tilt_max = math.radians(params.max_tilt_deg)
+        self._dash_tilt = math.radians(params.dash_tilt_deg)
         self._step = 0
         self._cmd = (-1.0, 0.0)
         self._lapse_left = 0.0
@@ -191,6 +201,9 @@ class SimulatedOperator:
         obs = [] if obstacles is None else np.asarray(obstacles, dtype=float).tolist()
         static = [(o[0], o[1], o[2]) for o in obs if o[3] == 0.0 and o[4] == 0.0]
         self._n_static = len(static)
+        # The dash starts only once every static obstacle is behind the lander.
+        clear_x = max((o[0] + o[2] for o in static), default=-math.inf)
+        self._dash_x = max(self._finish - p.dash_dist, clear_x) if p.dash_dist > 0 else math.inf
         x0 = float(episode_info.get("start_x", bounds[0] + 6.0))
         self._x0 = min(x0, self._finish - 1.0)
         self._static = static
@@ -327,8 +340,11 @@ class SimulatedOperator:
         ramp = (y - ground - 0.8) / 2.0
         ramp = ramp if ramp > 0.0 else 0.0
         vx_ref *= ramp if ramp < 1.0 else 1.0
+        tilt_max = self._tilt_max
         if x > finish + 2.0:
             vx_ref = 0.0
+        elif x > self._dash_x:
+            vx_ref, tilt_max = _DASH_SPEED, self._dash_tilt
         # Moving obstacles: climb over, duck under or wait.
         if obstacles is not None and len(obstacles) > self._n_static:
             y_ref, vx_ref = self._dodge_moving(x, y, vx_ref, y_ref, obstacles, t)
@@ -340,7 +356,6 @@ class SimulatedOperator:
         ay = _K_V * (vy_ref - vy) + GRAVITY
         if ay < 0.5:
             ay = 0.5
-        tilt_max = self._tilt_max
         th_ref = math.atan2(-ax, ay)
         th_ref = th_ref if th_ref > -tilt_max else -tilt_max
         th_ref = th_ref if th_ref < tilt_max else tilt_max

@@ -1,0 +1,120 @@
+"""Calibration of the population distribution: objective, cache, optimiser, seeds."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from sasc.errors import InvalidArgumentError
+from sasc.operators import PopulationConfig
+from sasc.operators.calibration import (
+    KNOBS,
+    SUCCESS_SCALE,
+    TABLE1_TARGETS,
+    TARGETS,
+    Evaluator,
+    Knob,
+    calibrate,
+    config_at,
+    draw_figures,
+    expected_figures,
+    fly_draw,
+    main,
+    objective,
+    residuals,
+)
+
+TINY = {"n": 2, "trials_per_env": 1, "max_time_s": 30.0}
+
+
+def test_targets_are_the_papers_user_only_first_block_and_table1():
+    assert TARGETS == {"open": 0.67, "moving": 0.35, "passage": 0.0}
+    assert TABLE1_TARGETS["final_speed"]["open"] == (23.6, 6.8)
+    assert TABLE1_TARGETS["path_length"]["passage"] == (28.3, 0.8)
+
+
+def test_knobs_set_centres_of_ranges_and_clip_at_zero():
+    base = PopulationConfig()
+    k = Knob("aim_sd_range", 0.0, 3.0, 0.5)
+    assert k.set(base, 2.0).aim_sd_range == (1.5, 2.5)
+    assert k.set(base, 0.2).aim_sd_range == (0.0, 0.7)
+    assert k.get(k.set(base, 2.0)) == pytest.approx(2.0)
+    cfg = config_at([10.0] * len(KNOBS), base)  # far out of bounds: clipped to each high
+    assert [kn.get(cfg) for kn in KNOBS if kn.half_width is None] == [
+        kn.high for kn in KNOBS if kn.half_width is None
+    ]
+    assert all(hasattr(base, kn.field) for kn in KNOBS)
+
+
+def test_residuals_scale_success_and_table1_and_skip_the_unfitted_passage_row():
+    exp = {
+        "success": {"open": (0.72, 0.01), "moving": (0.35, 0.01), "passage": (0.1, 0.01)},
+        "table1": {m: {e: (TABLE1_TARGETS[m][e][0], 0.1) for e in TARGETS} for m in TABLE1_TARGETS},
+    }
+    exp["table1"]["trial_time"]["open"] = (15.5 + 2 * 3.5, 0.5)
+    exp["table1"]["final_speed"]["moving"] = (None, None)
+    exp["table1"]["path_length"]["passage"] = (40.0, 0.1)  # paper's first block: 0 successes
+    r = residuals(exp)
+    assert r["success/open"] == pytest.approx(0.05 / SUCCESS_SCALE)
+    assert r["success/passage"] == pytest.approx(2.0)
+    assert r["trial_time/open"] == pytest.approx(2.0)
+    assert "final_speed/moving" not in r
+    assert [k for k in r if k.endswith("/passage")] == ["success/passage"]
+    assert objective(exp) == pytest.approx(sum(v * v for v in r.values()))
+
+
+def test_fly_draw_is_seeded_and_table1_rows_are_the_successes():
+    a = fly_draw(None, seed=5, **TINY)
+    assert a == fly_draw(None, seed=5, **TINY)
+    for p in a:
+        for cell in p.values():
+            assert len(cell["table1"]) == cell["wins"]
+    fig = draw_figures(a, 1)
+    assert set(fig["success"]) == set(TARGETS)
+    with pytest.raises(ValueError, match="reporting seed"):
+        fly_draw(None, seed=101, **TINY)
+
+
+def test_expected_figures_average_draws_with_standard_errors():
+    d1 = {"success": dict.fromkeys(TARGETS, 0.2), "table1": {
+        m: dict.fromkeys(TARGETS, 10.0) for m in TABLE1_TARGETS}}  # fmt: skip
+    d2 = json.loads(json.dumps(d1))
+    d2["success"]["open"] = 0.4
+    d2["table1"]["trial_time"]["open"] = None
+    exp = expected_figures([d1, d2])
+    assert exp["success"]["open"][0] == pytest.approx(0.3)
+    assert exp["success"]["open"][1] == pytest.approx(0.1)  # sd 0.1414 / sqrt(2)
+    assert exp["table1"]["trial_time"]["open"] == (10.0, None)
+
+
+def test_evaluator_caches_draws_and_refuses_reporting_seeds(tmp_path):
+    ev = Evaluator(tmp_path, [1, 2], 2, 1, 30.0)
+    first = ev.expected(PopulationConfig())
+    assert ev.n_flown == 2 and len(list(tmp_path.glob("*.json"))) == 2
+    again = Evaluator(tmp_path, [1, 2], 2, 1, 30.0)
+    assert again.expected(PopulationConfig()) == first and again.n_flown == 0
+    with pytest.raises(ValueError, match="reporting seed"):
+        Evaluator(tmp_path, [1, 202], 2, 1)
+    with pytest.raises(InvalidArgumentError):
+        Evaluator(tmp_path, [], 2, 1)
+
+
+def test_calibrate_runs_a_bounded_optimiser_and_returns_its_best_point(tmp_path):
+    ev = Evaluator(tmp_path / "cache", [3], 2, 1, 30.0)
+    knobs = (Knob("lapse_median", 0.03, 0.4), Knob("speed_median", 0.8, 3.5))
+    res = calibrate(ev, knobs=knobs, max_evals=6, progress=False)
+    assert 3 <= res["n_evals"] <= 7  # scipy may overshoot maxfev by a step
+    assert res["objective"] == min(h["objective"] for h in res["history"])
+    assert res["objective"] == pytest.approx(objective(res["expected"]))
+    for h in res["history"]:
+        assert all(k.low <= v <= k.high for k, v in zip(knobs, h["x"], strict=True))
+    cfg = PopulationConfig.from_dict(res["config"])
+    assert cfg.lapse_median == pytest.approx(res["x"]["lapse_median"])
+
+
+def test_calibration_command_check_writes_figures(tmp_path, capsys):
+    argv = ["--out", str(tmp_path), "--check", "--seeds", "4", "--participants", "2"]
+    assert main([*argv, "--trials", "1", "--workers", "1"]) == 0
+    out = json.loads((tmp_path / "check.json").read_text())
+    assert out["objective"] == pytest.approx(sum(v * v for v in out["residuals"].values()))
+    assert "user-only first success" in capsys.readouterr().out
