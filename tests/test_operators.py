@@ -232,6 +232,24 @@ def test_operator_races_to_the_line_fast_and_tilted():
         OperatorParams(dash_tilt_deg=95.0)
 
 
+def test_naive_operator_hesitates_at_the_start_and_practice_shortens_it():
+    p = OperatorParams(hesitate_s=3.0, practice_tau_s=100.0, lapse_rate=0.0, motor_noise=0.0)
+    at = np.array([6.0, 9.0, 0.0, 0.0, 0.0, 0.0])
+
+    def wanted_tilt(op, t):  # side command at time t with the lander level and still
+        op.reset(_scene())
+        return [op.command(at.tolist(), None, t) for _ in range(40)][-1][1]
+
+    naive = SimulatedOperator(p)
+    assert wanted_tilt(naive, 1.0) == pytest.approx(0.0, abs=0.05)  # holds position
+    assert abs(wanted_tilt(naive, 3.5)) > 0.2  # set off: tilts towards the line
+    practised = SimulatedOperator(p)
+    practised.skill.flight_time = 200.0  # hesitation 3 s * exp(-2) = 0.4 s
+    assert abs(wanted_tilt(practised, 1.0)) > 0.2
+    with pytest.raises(InvalidArgumentError):
+        OperatorParams(hesitate_s=-1.0)
+
+
 def test_operator_state_round_trip():
     op = SimulatedOperator(make_participant(0, 0))
     op.observe(Transition((0, 5, 0, 0, 0, 0), (1.0, 0.9), (0, 5, 0, 0, 0.17, -0.09)))

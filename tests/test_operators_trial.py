@@ -74,7 +74,9 @@ def test_min_clearance_is_the_envs_clearance():
     )
     assert 0.0 <= rec["min_clearance"] < 20.0
     if rec["outcome"] == "crash_obstacle":
-        assert rec["min_clearance"] < 0.05
+        # Hull clearance: a tilted lander can touch with a leg first (legs reach
+        # ~0.7 m beyond the hull), so the hull's clearance at a crash is small, not 0.
+        assert rec["min_clearance"] < 0.8
 
 
 def test_skilled_operator_crosses_every_layout():

@@ -82,7 +82,8 @@ class Knob:
 
 
 #: The fitted parameters: what makes naive people fail (lapses, aiming through a gap),
-#: how fast and how high they fly (cruise speed, height) and how they race to the line.
+#: how fast and how high they fly (cruise speed, height), how long they hesitate at the
+#: start and how they race to the line (dash).
 KNOBS: tuple[Knob, ...] = (
     Knob("lapse_median", 0.03, 0.4),
     Knob("aim_sd_range", 0.5, 3.0, 0.5),
@@ -90,6 +91,7 @@ KNOBS: tuple[Knob, ...] = (
     Knob("dash_dist_range", 0.0, 20.0, 8.0),
     Knob("dash_tilt_range", 20.0, 80.0, 20.0),
     Knob("height_range", 2.0, 9.0, 2.5),
+    Knob("hesitate_range", 0.0, 10.0, 2.0),
 )
 
 

@@ -4,7 +4,7 @@ Each trait is drawn from a distribution described by :class:`PopulationConfig`
 (documented in ``docs/operators.md``). Participant ``i`` of a population with seed ``s``
 depends only on ``(s, i)``, so ``make_population(20, s)[i] == make_participant(i, s)``.
 The defaults of the calibrated knobs come from :mod:`sasc.operators.calibration`,
-fitted only to the paper's user-only success rates.
+fitted only to the paper's user-only first-block figures (docs/operators.md).
 """
 
 from __future__ import annotations
@@ -50,15 +50,16 @@ class PopulationConfig:
         sprint_range: Extra speed at the finish line (multiple of the cruise speed).
         dash_dist_range: Distance before the line at which it races flat out (m).
         dash_tilt_range: Tilt it accepts in that dash (deg).
+        hesitate_range: Naive hold at the start of a trial before setting off (s).
     """
 
     overgain_median: float = 0.1
     overgain_logsd: float = 0.5
-    lapse_median: float = 0.12
+    lapse_median: float = 0.0944
     lapse_logsd: float = 0.5
     noise_median: float = 0.15
     noise_logsd: float = 0.4
-    speed_median: float = 2.0
+    speed_median: float = 2.174
     speed_logsd: float = 0.3
     side_belief_median: float = 0.8
     side_belief_logsd: float = 0.25
@@ -66,15 +67,16 @@ class PopulationConfig:
     bang_bang_max: float = 0.4
     delay_range: tuple[float, float] = (0.15, 0.35)
     tilt_range: tuple[float, float] = (20.0, 40.0)
-    height_range: tuple[float, float] = (3.0, 8.0)
+    height_range: tuple[float, float] = (5.3439, 10.3439)
     margin_range: tuple[float, float] = (0.4, 1.2)
-    aim_sd_range: tuple[float, float] = (1.0, 2.0)
+    aim_sd_range: tuple[float, float] = (1.1396, 2.1396)
     prior_weight_range: tuple[float, float] = (30.0, 120.0)
     practice_tau_range: tuple[float, float] = (300.0, 900.0)
     anticipation_range: tuple[float, float] = (0.0, 0.6)
     sprint_range: tuple[float, float] = (0.0, 1.5)
-    dash_dist_range: tuple[float, float] = (0.0, 16.0)
-    dash_tilt_range: tuple[float, float] = (30.0, 70.0)
+    dash_dist_range: tuple[float, float] = (6.6977, 22.6977)
+    dash_tilt_range: tuple[float, float] = (38.2892, 78.2892)
+    hesitate_range: tuple[float, float] = (0.0, 3.0)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -150,6 +152,7 @@ def make_participant(
         # New traits are drawn last, so the earlier traits keep their random numbers.
         dash_dist=uni(c.dash_dist_range),
         dash_tilt_deg=min(90.0, uni(c.dash_tilt_range)),
+        hesitate_s=uni(c.hesitate_range),
     )
 
 

@@ -77,6 +77,8 @@ class OperatorParams:
             static obstacle, it races flat out for the line (0: never): people race
             to the line and cross it fast and tilted.
         dash_tilt_deg: Tilt it accepts during that dash (deg): a late, hard tilt.
+        hesitate_s: Naive time (s) it holds position at the start of a trial before
+            setting off (getting a feel for the lander); fades with practice.
     """
 
     participant: int = 0
@@ -105,6 +107,7 @@ class OperatorParams:
     reaim_s: float = 6.0
     dash_dist: float = 0.0
     dash_tilt_deg: float = 45.0
+    hesitate_s: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -124,8 +127,10 @@ class OperatorParams:
             raise InvalidArgumentError("OperatorParams.tick_steps must be >= 1")
         if self.overgain < 1.0 or self.motor_noise < 0 or self.lapse_rate < 0:
             raise InvalidArgumentError("overgain must be >= 1, motor_noise/lapse_rate >= 0")
-        if self.dash_dist < 0.0 or self.dash_tilt_deg > 90.0:
-            raise InvalidArgumentError("dash_dist must be >= 0 and dash_tilt_deg <= 90")
+        if self.dash_dist < 0.0 or self.dash_tilt_deg > 90.0 or self.hesitate_s < 0.0:
+            raise InvalidArgumentError(
+                "dash_dist and hesitate_s must be >= 0 and dash_tilt_deg <= 90"
+            )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form."""
@@ -149,6 +154,8 @@ _K_TH = 2.0  # tilt error -> spin rate
 _K_OM = 4.0  # spin-rate error -> angular acceleration
 _DODGE_HORIZON_S = 3.0
 _DASH_SPEED = 40.0  # m/s wanted in the dash to the line: "flat out", never reached
+_DASH_FLOOR_M = 2.0  # m above the ground below which the dive gives way to holding height
+_DASH_FLOOR_S = 0.5  # s of its descent rate added to that floor
 
 
 class SimulatedOperator:
@@ -341,7 +348,7 @@ class SimulatedOperator:
         ramp = ramp if ramp > 0.0 else 0.0
         vx_ref *= ramp if ramp < 1.0 else 1.0
         tilt_max = self._tilt_max
-        if x > finish + 2.0:
+        if x > finish + 2.0 or t < p.hesitate_s * practice:
             vx_ref = 0.0
         elif x > self._dash_x:
             vx_ref, tilt_max = _DASH_SPEED, self._dash_tilt
@@ -367,6 +374,15 @@ class SimulatedOperator:
         if c < 0.2:
             power = 0.0  # upside down: thrust would drive it into the ground
         main = 2.0 * power - 1.0 if power > 0.25 else -1.0
+        # The dive to the line: full throttle at its dash tilt, height let go, until
+        # the ground is within _DASH_FLOOR_M plus _DASH_FLOOR_S of its descent.
+        if (
+            vx_ref == _DASH_SPEED
+            and self._dodge is None
+            and y - ground > _DASH_FLOOR_M - _DASH_FLOOR_S * (vy if vy < 0.0 else 0.0)
+        ):
+            th_ref = -tilt_max
+            main = 1.0 if c > 0.2 else -1.0
 
         over = 1.0 + (p.overgain - 1.0) * practice
         alpha = _K_OM * over * (_K_TH * over * (th_ref - th) - om)
