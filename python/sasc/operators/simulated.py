@@ -73,6 +73,12 @@ class OperatorParams:
         reaim_s: Flight time without 1 m of progress after which it aims afresh
             through the gaps (a new aiming error): held back in front of a passage,
             people try another height rather than pushing at the same one.
+        dash_dist: Distance before the finish line (m) at which, once past every
+            static obstacle, it races flat out for the line (0: never): people race
+            to the line and cross it fast and tilted.
+        dash_tilt_deg: Tilt it accepts during that dash (deg): a late, hard tilt.
+        hesitate_s: Naive time (s) it holds position at the start of a trial before
+            setting off (getting a feel for the lander); fades with practice.
     """
 
     participant: int = 0
@@ -99,6 +105,9 @@ class OperatorParams:
     anticipation: float = 0.5
     sprint: float = 0.5
     reaim_s: float = 6.0
+    dash_dist: float = 0.0
+    dash_tilt_deg: float = 45.0
+    hesitate_s: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -107,7 +116,7 @@ class OperatorParams:
                 raise InvalidArgumentError(f"OperatorParams.{f.name} must be finite, got {v}")
         positive = ("delay_s", "lapse_s", "cruise_speed", "max_tilt_deg", "cruise_height")
         positive += ("a_main_belief", "b_side_belief", "prior_weight_s", "practice_tau_s")
-        positive += ("reaim_s",)
+        positive += ("reaim_s", "dash_tilt_deg")
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise InvalidArgumentError(f"OperatorParams.{name} must be > 0")
@@ -118,6 +127,10 @@ class OperatorParams:
             raise InvalidArgumentError("OperatorParams.tick_steps must be >= 1")
         if self.overgain < 1.0 or self.motor_noise < 0 or self.lapse_rate < 0:
             raise InvalidArgumentError("overgain must be >= 1, motor_noise/lapse_rate >= 0")
+        if self.dash_dist < 0.0 or self.dash_tilt_deg > 90.0 or self.hesitate_s < 0.0:
+            raise InvalidArgumentError(
+                "dash_dist and hesitate_s must be >= 0 and dash_tilt_deg <= 90"
+            )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form."""
@@ -140,6 +153,9 @@ _K_V = 1.2  # velocity error -> acceleration
 _K_TH = 2.0  # tilt error -> spin rate
 _K_OM = 4.0  # spin-rate error -> angular acceleration
 _DODGE_HORIZON_S = 3.0
+_DASH_SPEED = 40.0  # m/s wanted in the dash to the line: "flat out", never reached
+_DASH_FLOOR_M = 2.0  # m above the ground below which the dive gives way to holding height
+_DASH_FLOOR_S = 0.5  # s of its descent rate added to that floor
 
 
 class SimulatedOperator:
@@ -167,6 +183,7 @@ class SimulatedOperator:
         self._tick = params.tick_steps
         self._period = params.tick_steps * DT
         self._tilt_max = math.radians(params.max_tilt_deg)
+        self._dash_tilt = math.radians(params.dash_tilt_deg)
         self._step = 0
         self._cmd = (-1.0, 0.0)
         self._lapse_left = 0.0
@@ -191,6 +208,9 @@ class SimulatedOperator:
         obs = [] if obstacles is None else np.asarray(obstacles, dtype=float).tolist()
         static = [(o[0], o[1], o[2]) for o in obs if o[3] == 0.0 and o[4] == 0.0]
         self._n_static = len(static)
+        # The dash starts only once every static obstacle is behind the lander.
+        clear_x = max((o[0] + o[2] for o in static), default=-math.inf)
+        self._dash_x = max(self._finish - p.dash_dist, clear_x) if p.dash_dist > 0 else math.inf
         x0 = float(episode_info.get("start_x", bounds[0] + 6.0))
         self._x0 = min(x0, self._finish - 1.0)
         self._static = static
@@ -327,8 +347,11 @@ class SimulatedOperator:
         ramp = (y - ground - 0.8) / 2.0
         ramp = ramp if ramp > 0.0 else 0.0
         vx_ref *= ramp if ramp < 1.0 else 1.0
-        if x > finish + 2.0:
+        tilt_max = self._tilt_max
+        if x > finish + 2.0 or t < p.hesitate_s * practice:
             vx_ref = 0.0
+        elif x > self._dash_x:
+            vx_ref, tilt_max = _DASH_SPEED, self._dash_tilt
         # Moving obstacles: climb over, duck under or wait.
         if obstacles is not None and len(obstacles) > self._n_static:
             y_ref, vx_ref = self._dodge_moving(x, y, vx_ref, y_ref, obstacles, t)
@@ -340,7 +363,6 @@ class SimulatedOperator:
         ay = _K_V * (vy_ref - vy) + GRAVITY
         if ay < 0.5:
             ay = 0.5
-        tilt_max = self._tilt_max
         th_ref = math.atan2(-ax, ay)
         th_ref = th_ref if th_ref > -tilt_max else -tilt_max
         th_ref = th_ref if th_ref < tilt_max else tilt_max
@@ -352,6 +374,15 @@ class SimulatedOperator:
         if c < 0.2:
             power = 0.0  # upside down: thrust would drive it into the ground
         main = 2.0 * power - 1.0 if power > 0.25 else -1.0
+        # The dive to the line: full throttle at its dash tilt, height let go, until
+        # the ground is within _DASH_FLOOR_M plus _DASH_FLOOR_S of its descent.
+        if (
+            vx_ref == _DASH_SPEED
+            and self._dodge is None
+            and y - ground > _DASH_FLOOR_M - _DASH_FLOOR_S * (vy if vy < 0.0 else 0.0)
+        ):
+            th_ref = -tilt_max
+            main = 1.0 if c > 0.2 else -1.0
 
         over = 1.0 + (p.overgain - 1.0) * practice
         alpha = _K_OM * over * (_K_TH * over * (th_ref - th) - om)
