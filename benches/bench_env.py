@@ -9,7 +9,11 @@ machine's load changes from second to second; ratios within a round share it):
 - `sasc.envs.LanderEnv.step` unwrapped (Python API over the Rust core);
 - `LanderCore.step` (the binding alone);
 - `BatchLander.step` for N = 64, 256, 1024 (env-steps/s, all threads) and
-  N = 256 on one thread.
+  N = 256 on one thread;
+- `gym.make_vec("sasc/LanderMovingObstacles-v0", num_envs=VEC_N)` in the
+  modes "sync", "async" and "vector_entry_point" (the Rust batch), and the
+  batch under `SharedControlVector` (one `decide_batch` per step) beside a
+  single-env `SharedControl` loop (env-steps/s; `--vec-n`, default 64).
 """
 
 from __future__ import annotations
@@ -22,7 +26,11 @@ import time
 import gymnasium as gym
 import numpy as np
 from sasc import _sasc
-from sasc.envs import LanderEnv
+from sasc.control import SharedControl
+from sasc.control.vector import SharedControlVector
+from sasc.envs import ENV_IDS, LanderEnv
+
+VEC_MODES = ("sync", "async", "vector_entry_point")
 
 
 def rate(step, reset, seconds: float, per_call: int = 1) -> float:
@@ -54,10 +62,29 @@ def batch_rate(n: int, actions: np.ndarray, seconds: float, threads: int | None 
     return rate(step, lambda: None, seconds, per_call=n)
 
 
+def vector_rate(env, actions: np.ndarray, seconds: float) -> float:
+    """Env-steps per second of a Gymnasium vector env (autoreset inside)."""
+    env.reset(seed=0)
+    j = [0]
+
+    def step() -> bool:
+        j[0] = (j[0] + 1) % len(actions)
+        env.step(actions[j[0]])
+        return False
+
+    return rate(step, lambda: None, seconds, per_call=env.num_envs)
+
+
+def make_vector(mode: str, n: int, shared: bool = False):
+    env = gym.make_vec(ENV_IDS["moving"], num_envs=n, vectorization_mode=mode)
+    return SharedControlVector(env) if shared else env
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--seconds", type=float, default=1.0)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--vec-n", type=int, default=64, help="envs of the vector rows")
     args = ap.parse_args()
     rng = np.random.default_rng(0)
     acts = rng.uniform(-1, 1, (4096, 2)).astype(np.float32)
@@ -89,6 +116,11 @@ def main() -> None:
         return core.step(a64[k[0]])[2] is not None
 
     batch_actions = {n: rng.uniform(-1, 1, (16, n, 2)) for n in (64, 256, 1024)}
+    vec_actions = rng.uniform(-1, 1, (16, args.vec_n, 2)).astype(np.float32)
+    vectors = {mode: make_vector(mode, args.vec_n) for mode in VEC_MODES}
+    vectors["shared_vector"] = make_vector("vector_entry_point", args.vec_n, shared=True)
+    shared = SharedControl(gym.make(ENV_IDS["moving"]))
+    shared.reset(seed=0)
     rows: dict[str, list[float]] = {}
     ratios: dict[str, list[float]] = {}
     for _ in range(args.repeat):
@@ -100,6 +132,11 @@ def main() -> None:
         for n, a in batch_actions.items():
             r[f"batch{n}"] = batch_rate(n, a, args.seconds)
         r["batch256t1"] = batch_rate(256, batch_actions[256], args.seconds, threads=1)
+        for key, venv in vectors.items():
+            r[key] = vector_rate(venv, vec_actions, args.seconds)
+        r["shared_single"] = rate(
+            lambda: any(shared.step(next_action())[2:4]), lambda: shared.reset(), args.seconds
+        )
         for key, v in r.items():
             rows.setdefault(key, []).append(v)
             ratios.setdefault(key, []).append(v / r["box"])
@@ -122,6 +159,13 @@ def main() -> None:
     for n in batch_actions:
         line(f"sasc BatchLander.step N={n:5d}:", f"batch{n}", "env-steps/s")
     line("sasc BatchLander.step N=  256, 1 thread:", "batch256t1", "env-steps/s")
+    n = args.vec_n
+    for mode in VEC_MODES:
+        line(f"make_vec N={n} {mode}:", mode, "env-steps/s")
+    line(f"SharedControlVector(make_vec N={n} vector_entry_point):", "shared_vector", "env-steps/s")
+    line("SharedControl(gym.make) single-env loop:", "shared_single", "steps/s")
+    for venv in vectors.values():
+        venv.close()
 
 
 if __name__ == "__main__":

@@ -11,6 +11,8 @@ python3 -c "import sasc._sasc" # fail early if the extension did not build
 
 echo "== cargo fmt";    cargo fmt --all -- --check
 echo "== cargo clippy"; cargo clippy --workspace --all-targets -- -D warnings
-echo "== ruff";         ruff check python tests benches && ruff format --check python tests benches
+echo "== ruff";         ruff check python tests benches examples && ruff format --check python tests benches examples
+echo "== stubtest";     python3 -m mypy.stubtest sasc._sasc
+echo "== mypy";         python3 -m mypy
 echo "== cargo test";   cargo test -p sasc-core
 echo "== pytest";       python3 -m pytest

@@ -140,7 +140,9 @@ def test_batch_equals_single_env_stepping_and_is_thread_independent():
     states0 = b.states()
     assert len({tuple(s) for s in states0}) == n, "each env has its own seed"
     # The vector env wraps the same batch.
-    venv = LanderVectorEnv(n, layout="passage", seed=9, max_episode_steps=100)
+    venv = LanderVectorEnv(
+        n, layout="passage", seed=9, max_episode_steps=100, autoreset_mode="SameStep"
+    )
     obs, _ = venv.reset()
     np.testing.assert_array_equal(obs, states0.astype(np.float32))
     total = 0

@@ -57,7 +57,7 @@ def _single_digest(layout: str) -> str:
 
 
 def _vector_digest(layout: str) -> str:
-    env = LanderVectorEnv(9, layout=layout, seed=3, max_episode_steps=70)
+    env = LanderVectorEnv(9, layout=layout, seed=3, max_episode_steps=70, autoreset_mode="SameStep")
     h = hashlib.sha256()
     rng = np.random.default_rng(43)
     _feed(h, env.reset(seed=5))

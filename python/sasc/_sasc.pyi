@@ -2,13 +2,25 @@
 
 from collections.abc import Sequence
 from os import PathLike
-from typing import Any, Literal
+from typing import Any, Literal, final
 
 import numpy as np
 import numpy.typing as npt
 from numpy.typing import ArrayLike, NDArray
+from typing_extensions import Self, disjoint_base
 
-F64 = npt.NDArray[np.float64]
+_F64 = npt.NDArray[np.float64]
+
+__all__ = [
+    "BatchLander",
+    "Edmd",
+    "KoopmanModel",
+    "LanderCore",
+    "MlpPolicy",
+    "SafetyController",
+    "preset_layout",
+    "validate_layout",
+]
 
 # --- env room ---
 # Fragment of sasc/_sasc.pyi: the physics rooms (env helper).
@@ -19,10 +31,12 @@ def preset_layout(name: str) -> str:
 def validate_layout(json: str) -> None:
     """Raises sasc.errors.LayoutError (ValueError) saying what is wrong."""
 
+@final
+@disjoint_base
 class LanderCore:
     """One lander episode; states are [x, y, theta, vx, vy, omega] of the hull COM."""
 
-    def __init__(self, layout_json: str, config_json: str | None = None) -> None: ...
+    def __new__(cls, layout_json: str, config_json: str | None = None) -> Self: ...
     def reset(self, seed: int) -> NDArray[np.float64]: ...  # (6,)
     def reset_to(self, seed: int, state: ArrayLike) -> NDArray[np.float64]: ...  # (6,)
     def record_start(self, max_steps: int) -> None:
@@ -77,26 +91,39 @@ class LanderCore:
     def total_mass(self) -> float: ...
     def obstacles(self) -> NDArray[np.float64]: ...  # (k, 5)
     def safety_context(self) -> dict[str, object]: ...  # ground_y, bounds (4,), obstacles (k, 5)
+    def scene(self) -> dict[str, Any]:
+        """What the renderer draws: hull (6, 2), legs (2, 4, 2), obstacles (k, 5), engine,
+        hull_pose."""
     def hull_polygon(self) -> NDArray[np.float64]: ...  # (6, 2) world coordinates
     def leg_polygons(self) -> NDArray[np.float64]: ...  # (2, 4, 2) [left, right]
     def hull_pose(self) -> tuple[float, float, float]: ...  # Box2D body origin x, y, angle
     def leg_poses(self) -> NDArray[np.float64]: ...  # (2, 3) x, y, angle
 
+@final
+@disjoint_base
 class BatchLander:
     """n episodes stepped together (GIL released), auto-reset, optional time limit."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         layout_json: str,
         n: int,
         seed: int,
         config_json: str | None = None,
         max_steps: int = 0,
-    ) -> None: ...
+    ) -> Self: ...
     @property
     def num_envs(self) -> int: ...
     def set_threads(self, threads: int) -> None: ...
+    def set_autoreset(self, mode: Literal["same_step", "next_step"]) -> None:
+        """When finished episodes reset: in the step that ended them, or in the next one."""
     def reset(self, seed: int) -> NDArray[np.float64]: ...  # (n, 6)
+    def reset_envs(self, seeds: Sequence[int | None], mask: Sequence[bool]) -> NDArray[np.float64]:
+        """Resets the masked envs (a seed re-seeds that env's stream alone); (n, 6) states."""
+    def safety_contexts(self) -> list[dict[str, Any]]:
+        """Every env's safety context (ground_y, bounds, obstacles)."""
+    def scene(self, i: int) -> dict[str, Any]:
+        """What the renderer draws of env i (as LanderCore.scene)."""
     def states(self) -> NDArray[np.float64]: ...  # (n, 6)
     def episode_seeds(self) -> NDArray[np.uint64]: ...  # (n,)
     def step(
@@ -114,13 +141,15 @@ class BatchLander:
 # --- control room ---
 # Fragment of sasc/_sasc.pyi: the control room (Edmd, KoopmanModel, SafetyController).
 
+@final
+@disjoint_base
 class Edmd:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         dt: float,
         basis: Literal["paper"] = "paper",
         input: Literal["action", "engine"] = "action",
-    ) -> None: ...
+    ) -> Self: ...
     def add_trajectory(self, states: ArrayLike, actions: ArrayLike) -> None: ...
     @property
     def n_samples(self) -> int: ...
@@ -131,6 +160,8 @@ class Edmd:
         self, threshold: float, ridge: float = 0.0, iterations: int = 10
     ) -> tuple[KoopmanModel, dict[str, Any]]: ...
 
+@final
+@disjoint_base
 class KoopmanModel:
     @property
     def dt(self) -> float: ...
@@ -143,13 +174,13 @@ class KoopmanModel:
     @property
     def n_samples(self) -> int: ...
     @property
-    def coefficients(self) -> F64: ...
-    def predict(self, state: ArrayLike, u: ArrayLike) -> F64: ...
-    def rollout(self, state: ArrayLike, actions: ArrayLike) -> F64: ...
-    def jacobians(self, state: ArrayLike, u: ArrayLike) -> tuple[F64, F64]: ...
+    def coefficients(self) -> _F64: ...
+    def predict(self, state: ArrayLike, u: ArrayLike) -> _F64: ...
+    def rollout(self, state: ArrayLike, actions: ArrayLike) -> _F64: ...
+    def jacobians(self, state: ArrayLike, u: ArrayLike) -> tuple[_F64, _F64]: ...
     def prediction_error(
         self, trajectories: Sequence[tuple[ArrayLike, ArrayLike]], steps: int
-    ) -> F64: ...
+    ) -> _F64: ...
     def to_json(self) -> str: ...
     @staticmethod
     def from_json(text: str) -> KoopmanModel: ...
@@ -157,8 +188,10 @@ class KoopmanModel:
     @staticmethod
     def load(path: str | PathLike[str]) -> KoopmanModel: ...
 
+@final
+@disjoint_base
 class SafetyController:
-    def __init__(self, model: KoopmanModel, **config: Any) -> None: ...
+    def __new__(cls, model: KoopmanModel, **config: Any) -> Self: ...
     @property
     def model(self) -> KoopmanModel: ...
     @property
@@ -166,7 +199,7 @@ class SafetyController:
     def decide(
         self, state: ArrayLike, context: dict[str, Any], u_h: ArrayLike
     ) -> dict[str, Any]: ...
-    def autonomy(self, state: ArrayLike, context: dict[str, Any]) -> F64: ...
+    def autonomy(self, state: ArrayLike, context: dict[str, Any]) -> _F64: ...
     def decide_batch(
         self, states: ArrayLike, contexts: dict[str, Any] | list[dict[str, Any]], u_h: ArrayLike
     ) -> dict[str, Any]: ...
@@ -174,6 +207,8 @@ class SafetyController:
 # --- il room ---
 # Fragment of sasc/_sasc.pyi: the imitation room (crates/sasc-py/src/mlp.rs).
 
+@final
+@disjoint_base
 class MlpPolicy:
     """A learnt policy pi_il evaluated in Rust (dense layers + ReLU + argmax per head)."""
 

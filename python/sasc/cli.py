@@ -21,7 +21,7 @@ import json
 import sys
 
 #: Modules whose ``register(subparsers)`` adds subcommands when importable.
-PLUGINS: tuple[str, ...] = ("sasc.imitation.cli", "sasc.operators.cli")
+PLUGINS: tuple[str, ...] = ("sasc.imitation.cli", "sasc.operators.cli", "sasc.data.cli")
 
 
 def _positive_int(text: str) -> int:

@@ -17,7 +17,7 @@ use crate::env::{EnvConfig, LanderEnv};
 use crate::error::{Result, SascError};
 use crate::layout::Layout;
 use crate::rng::{derive_seed, Rng};
-use crate::scene::STATE_DIM;
+use crate::scene::{State, STATE_DIM};
 
 /// Minimum envs per thread worth waking a worker (a wake-up costs ~10 us,
 /// an env step ~9 us).
@@ -212,17 +212,38 @@ impl BatchStep {
     }
 }
 
+/// When a finished episode is reset (Gymnasium's autoreset modes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Autoreset {
+    /// In the step that ended it: that step returns the next episode's first
+    /// state (the last one is in [`BatchStep::terminal_states`]).
+    #[default]
+    SameStep,
+    /// In the next step, which ignores that env's action and returns the
+    /// first state with reward 0 and no outcome.
+    NextStep,
+}
+
 struct Slot {
     env: LanderEnv,
     seeds: Rng,
     /// Seed the current episode was reset with.
     seed: u64,
+    /// The episode ended and waits for its `NextStep` reset.
+    pending: bool,
 }
 
 impl Slot {
     fn next_seed(&mut self) -> u64 {
         self.seed = self.seeds.next_u64();
         self.seed
+    }
+
+    /// Resets with the stream's next seed.
+    fn restart(&mut self) -> State {
+        self.pending = false;
+        let seed = self.next_seed();
+        self.env.reset(seed)
     }
 }
 
@@ -231,6 +252,7 @@ pub struct BatchEnv {
     slots: Vec<Slot>,
     threads: usize,
     max_steps: u64,
+    autoreset: Autoreset,
     /// Worker threads, started on the first parallel step.
     pool: Option<Pool>,
 }
@@ -255,9 +277,9 @@ impl BatchEnv {
                 env,
                 seeds,
                 seed: 0,
+                pending: false,
             };
-            let s = slot.next_seed();
-            slot.env.reset(s);
+            slot.restart();
             slots.push(slot);
         }
         let threads = std::thread::available_parallelism().map_or(1, |p| p.get());
@@ -265,6 +287,7 @@ impl BatchEnv {
             slots,
             threads,
             max_steps,
+            autoreset: Autoreset::default(),
             pool: None,
         })
     }
@@ -284,6 +307,11 @@ impl BatchEnv {
         self.threads = threads.max(1);
     }
 
+    /// Sets when finished episodes are reset (default [`Autoreset::SameStep`]).
+    pub fn set_autoreset(&mut self, mode: Autoreset) {
+        self.autoreset = mode;
+    }
+
     /// Re-seeds every env's stream from `seed` and resets all envs.
     pub fn reset(&mut self, seed: u64, states: &mut [f64]) -> Result<()> {
         self.check_len("states", states.len(), STATE_DIM)?;
@@ -294,8 +322,37 @@ impl BatchEnv {
             .enumerate()
         {
             slot.seeds = Rng::new(derive_seed(seed, i as u64));
-            let s = slot.next_seed();
-            out.copy_from_slice(&slot.env.reset(s));
+            out.copy_from_slice(&slot.restart());
+        }
+        Ok(())
+    }
+
+    /// Resets the envs where `mask` is true: an env with `Some(seed)` first
+    /// re-seeds its stream from that seed alone (equal seeds, equal
+    /// episodes), one with `None` continues its stream. `states` (N*6)
+    /// receives every env's current state.
+    pub fn reset_envs(
+        &mut self,
+        seeds: &[Option<u64>],
+        mask: &[bool],
+        states: &mut [f64],
+    ) -> Result<()> {
+        self.check_len("seeds", seeds.len(), 1)?;
+        self.check_len("mask", mask.len(), 1)?;
+        self.check_len("states", states.len(), STATE_DIM)?;
+        for ((slot, out), (seed, &on)) in self
+            .slots
+            .iter_mut()
+            .zip(states.chunks_mut(STATE_DIM))
+            .zip(seeds.iter().zip(mask))
+        {
+            if on {
+                if let Some(s) = seed {
+                    slot.seeds = Rng::new(derive_seed(*s, 0));
+                }
+                slot.restart();
+            }
+            out.copy_from_slice(&slot.env.state());
         }
         Ok(())
     }
@@ -349,7 +406,7 @@ impl BatchEnv {
         if out.rewards.len() != n {
             *out = BatchStep::new(n);
         }
-        let max_steps = self.max_steps;
+        let (max_steps, autoreset) = (self.max_steps, self.autoreset);
         let threads = self.threads.min(n / MIN_PER_THREAD).max(1);
         if threads == 1 {
             step_range(
@@ -361,6 +418,7 @@ impl BatchEnv {
                 &mut out.truncated,
                 &mut out.terminal_states,
                 max_steps,
+                autoreset,
             );
             return Ok(());
         }
@@ -399,6 +457,7 @@ impl BatchEnv {
                     tr.slice(i, m),
                     ts.slice(STATE_DIM * i, STATE_DIM * m),
                     max_steps,
+                    autoreset,
                 );
             }
         };
@@ -408,7 +467,7 @@ impl BatchEnv {
 }
 
 /// Steps `slots` (with their actions and output rows), auto-resetting
-/// finished or truncated episodes.
+/// finished or truncated episodes as `autoreset` says.
 #[allow(clippy::too_many_arguments)]
 fn step_range(
     slots: &mut [Slot],
@@ -419,22 +478,34 @@ fn step_range(
     tr: &mut [bool],
     ts: &mut [f64],
     max_steps: u64,
+    autoreset: Autoreset,
 ) {
     for (k, slot) in slots.iter_mut().enumerate() {
+        let row = k * STATE_DIM..(k + 1) * STATE_DIM;
+        if slot.pending {
+            let s = slot.restart();
+            ts[row.clone()].copy_from_slice(&s);
+            st[row].copy_from_slice(&s);
+            (rw[k], oc[k], tr[k]) = (0.0, 0, false);
+            continue;
+        }
         let a = [acts[2 * k], acts[2 * k + 1]];
         // Finite actions on a live env cannot fail.
         let r = slot.env.step(a).expect("finite action on a live env");
-        ts[k * STATE_DIM..(k + 1) * STATE_DIM].copy_from_slice(&r.state);
+        ts[row.clone()].copy_from_slice(&r.state);
         rw[k] = r.reward;
         oc[k] = r.outcome.map_or(0, |o| o.code());
         tr[k] = r.outcome.is_none() && max_steps > 0 && slot.env.steps() >= max_steps;
-        let s = if r.outcome.is_some() || tr[k] {
-            let seed = slot.next_seed();
-            slot.env.reset(seed)
-        } else {
-            r.state
+        let ended = r.outcome.is_some() || tr[k];
+        let s = match (ended, autoreset) {
+            (true, Autoreset::SameStep) => slot.restart(),
+            (true, Autoreset::NextStep) => {
+                slot.pending = true;
+                r.state
+            }
+            (false, _) => r.state,
         };
-        st[k * STATE_DIM..(k + 1) * STATE_DIM].copy_from_slice(&s);
+        st[row].copy_from_slice(&s);
     }
 }
 
@@ -463,5 +534,48 @@ mod tests {
         // Changing the thread count between calls restarts the pool; more
         // threads than cores only oversubscribes.
         assert_eq!(run(&[1]), run(&[2, 3, 1, 2, 4]));
+    }
+
+    #[test]
+    fn next_step_autoreset_resets_one_call_later_with_the_same_episode() {
+        let (n, limit) = (3, 5);
+        let make = |mode| {
+            let mut b = BatchEnv::new(Layout::open(), EnvConfig::default(), n, 2, limit).unwrap();
+            b.set_autoreset(mode);
+            b
+        };
+        let (mut same, mut next) = (make(Autoreset::SameStep), make(Autoreset::NextStep));
+        let acts = vec![0.0; 2 * n];
+        let (mut a, mut b) = (BatchStep::new(n), BatchStep::new(n));
+        for _ in 0..limit {
+            same.step(&acts, &mut a).unwrap();
+            next.step(&acts, &mut b).unwrap();
+        }
+        assert!(a.truncated.iter().all(|&t| t) && b.truncated.iter().all(|&t| t));
+        assert_eq!(a.terminal_states, b.terminal_states);
+        assert_eq!(
+            b.states, b.terminal_states,
+            "NextStep returns the last state"
+        );
+        let first = a.states.clone();
+        next.step(&acts, &mut b).unwrap();
+        assert_eq!(b.states, first, "then the next episode's first state");
+        assert_eq!(b.rewards, vec![0.0; n]);
+        assert!(b.truncated.iter().all(|&t| !t) && b.outcomes.iter().all(|&o| o == 0));
+    }
+
+    #[test]
+    fn reset_envs_reseeds_only_the_masked_envs() {
+        let mut b =
+            BatchEnv::new(Layout::moving_obstacles(), EnvConfig::default(), 3, 4, 0).unwrap();
+        let mut s0 = vec![0.0; 18];
+        b.states(&mut s0).unwrap();
+        let mut s = vec![0.0; 18];
+        b.reset_envs(&[Some(7), None, Some(7)], &[true, false, true], &mut s)
+            .unwrap();
+        assert_eq!(s[6..12], s0[6..12], "unmasked env keeps its episode");
+        assert_eq!(s[0..6], s[12..18], "equal seeds give equal episodes");
+        assert_ne!(s[0..6], s0[0..6]);
+        assert!(b.reset_envs(&[None], &[true], &mut s).is_err());
     }
 }

@@ -6,7 +6,7 @@ use numpy::{PyArray1, PyArray2, PyReadonlyArrayDyn};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
-use sasc_core::batch::{BatchEnv, BatchStep};
+use sasc_core::batch::{Autoreset, BatchEnv, BatchStep};
 use sasc_core::env::{EnvConfig, LanderEnv};
 use sasc_core::layout::Layout;
 use sasc_core::rollout::Recorder;
@@ -109,6 +109,38 @@ fn circle_row(c: &Circle) -> [f64; 5] {
 fn circles_array<'py>(py: Python<'py>, cs: &[Circle]) -> Bound<'py, PyArray2<f64>> {
     let flat: Vec<f64> = cs.iter().flat_map(circle_row).collect();
     array2(py, cs.len(), 5, &flat)
+}
+
+/// dict(ground_y, bounds (4,), obstacles (k, 5)): what the safety autonomy sees.
+fn context_dict<'py>(py: Python<'py>, env: &LanderEnv) -> PyResult<Bound<'py, PyDict>> {
+    let ctx = env.safety_context();
+    let d = PyDict::new(py);
+    d.set_item("ground_y", ctx.ground_y)?;
+    d.set_item("bounds", PyArray1::from_slice(py, &ctx.bounds))?;
+    d.set_item("obstacles", circles_array(py, &ctx.obstacles))?;
+    Ok(d)
+}
+
+/// What the renderer draws: hull (6, 2), legs (2, 4, 2), obstacles (k, 5),
+/// engine (2,), hull_pose (x, y, angle).
+fn scene_dict<'py>(py: Python<'py>, env: &LanderEnv) -> PyResult<Bound<'py, PyDict>> {
+    let lander = env.lander();
+    let hull: Vec<f64> = lander.hull_world().iter().flatten().copied().collect();
+    let legs: Vec<f64> = lander
+        .legs_world()
+        .iter()
+        .flatten()
+        .flatten()
+        .copied()
+        .collect();
+    let (o, a) = lander.hull_origin();
+    let d = PyDict::new(py);
+    d.set_item("hull", array2(py, 6, 2, &hull))?;
+    d.set_item("legs", PyArray1::from_vec(py, legs).reshape([2, 4, 2])?)?;
+    d.set_item("obstacles", circles_array(py, &env.obstacles()))?;
+    d.set_item("engine", PyArray1::from_slice(py, &env.engine()))?;
+    d.set_item("hull_pose", (o[0], o[1], a))?;
+    Ok(d)
 }
 
 /// What `LanderCore.step_record` returns: (state, time, outcome, airborne,
@@ -433,12 +465,12 @@ impl LanderCore {
 
     /// dict(ground_y, bounds (4,), obstacles (k, 5)): what the safety autonomy sees.
     fn safety_context<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let ctx = self.env.safety_context();
-        let d = PyDict::new(py);
-        d.set_item("ground_y", ctx.ground_y)?;
-        d.set_item("bounds", PyArray1::from_slice(py, &ctx.bounds))?;
-        d.set_item("obstacles", circles_array(py, &ctx.obstacles))?;
-        Ok(d)
+        context_dict(py, &self.env)
+    }
+
+    /// dict(hull, legs, obstacles, engine, hull_pose): what the renderer draws.
+    fn scene<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        scene_dict(py, &self.env)
     }
 
     /// The layout as JSON.
@@ -538,6 +570,52 @@ impl BatchLander {
             .into_pyarray(py))
     }
 
+    /// set_autoreset(mode: "same_step" | "next_step"): when finished
+    /// episodes reset -- in the step that ended them (default), or in the
+    /// next step, which then ignores that env's action and returns its first
+    /// state with reward 0.
+    fn set_autoreset(&mut self, mode: &str) -> PyResult<()> {
+        let m = match mode {
+            "same_step" => Autoreset::SameStep,
+            "next_step" => Autoreset::NextStep,
+            other => {
+                return Err(crate::error::to_py(SascError::arg(
+                    "mode",
+                    "\"same_step\" or \"next_step\"",
+                    format!("{other:?}"),
+                )))
+            }
+        };
+        self.batch.set_autoreset(m);
+        Ok(())
+    }
+
+    /// reset_envs(seeds: list[int | None], mask: list[bool]) -> states (n, 6):
+    /// resets the masked envs (a seed re-seeds that env's stream alone, None
+    /// continues it); returns every env's current state.
+    fn reset_envs<'py>(
+        &mut self,
+        py: Python<'py>,
+        seeds: Vec<Option<u64>>,
+        mask: Vec<bool>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let mut s = vec![0.0; self.n * 6];
+        self.batch.reset_envs(&seeds, &mask, &mut s).py()?;
+        Ok(array2(py, self.n, 6, &s))
+    }
+
+    /// Every env's safety context, a list of n dicts (see LanderCore.safety_context).
+    fn safety_contexts<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        (0..self.n)
+            .map(|i| context_dict(py, self.env(i)?))
+            .collect()
+    }
+
+    /// scene(i: int) -> dict: what the renderer draws of env i (see LanderCore.scene).
+    fn scene<'py>(&self, py: Python<'py>, i: usize) -> PyResult<Bound<'py, PyDict>> {
+        scene_dict(py, self.env(i)?)
+    }
+
     /// Seeds the envs' current episodes were reset with (n,) uint64: a
     /// `LanderCore.reset(seed)` with the same actions gives the same states.
     fn episode_seeds<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u64>> {
@@ -577,6 +655,18 @@ impl BatchLander {
             array2(py, n, 6, &o.terminal_states),
         )
             .into_pyobject(py)
+    }
+}
+
+impl BatchLander {
+    fn env(&self, i: usize) -> PyResult<&LanderEnv> {
+        self.batch.env(i).ok_or_else(|| {
+            crate::error::to_py(SascError::arg(
+                "i",
+                format!("an env index in 0..{}", self.n),
+                i.to_string(),
+            ))
+        })
     }
 }
 

@@ -3,7 +3,7 @@ control to the operator's actions."""
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -25,7 +25,7 @@ def _model_for(env: gym.Env) -> KoopmanModel:
     )
 
 
-class SharedControl(gym.Wrapper, gym.utils.RecordConstructorArgs):
+class SharedControl(gym.Wrapper[Any, np.ndarray, Any, Any], gym.utils.RecordConstructorArgs):
     """Takes the operator's action in ``step`` and applies the shared action
     (SAC on a Koopman model, allocated by Sa-MDA). ``info`` gains ``"u_h"``,
     ``"u_a"``, ``"u"`` (arrays (2,)), ``"mode"`` ("accepted" | "blocked" |
@@ -37,6 +37,11 @@ class SharedControl(gym.Wrapper, gym.utils.RecordConstructorArgs):
         model: the Koopman model; default: :func:`default_model` for the env.
         state_adapter: ``(obs, info, env) -> (state (6,), context dict)``;
             default: the built-in adapter for the env.
+        numeric_info: ``True``: fixed-shape numeric infos with the same keys at
+            reset and every step (:mod:`sasc.envs.info`; ``u_h``/``u_a``/``u``
+            NaN and ``mode`` -1 at reset, ``mode`` 0/1/2 after; no ``reason``),
+            e.g. for ``minari.DataCollector(record_infos=True)``. Wrap an env
+            with the default info.
         **config: SafetyController options (docs/control.md), over the env's own
             defaults (``sasc.control.adapters.default_config_for``).
 
@@ -58,10 +63,11 @@ class SharedControl(gym.Wrapper, gym.utils.RecordConstructorArgs):
         env: gym.Env,
         model: KoopmanModel | None = None,
         state_adapter: StateAdapter | None = None,
+        numeric_info: bool = False,
         **config: Any,
     ) -> None:
         gym.utils.RecordConstructorArgs.__init__(
-            self, model=model, state_adapter=state_adapter, **config
+            self, model=model, state_adapter=state_adapter, numeric_info=numeric_info, **config
         )
         gym.Wrapper.__init__(self, env)
         space = env.action_space
@@ -76,15 +82,31 @@ class SharedControl(gym.Wrapper, gym.utils.RecordConstructorArgs):
         self.adapter = state_adapter or adapter_for(env)
         self.model = model if model is not None else _model_for(env)
         self.controller = SafetyController(self.model, **{**default_config_for(env), **config})
+        if not isinstance(numeric_info, bool):
+            raise TypeError(f"numeric_info: expected a bool, got {numeric_info!r}")
+        self.numeric_info = numeric_info
         self._obs: Any = None
         self._info: dict = {}
 
-    def reset(self, **kwargs: Any):
+    def _numeric(self, info: dict, shared: dict[str, Any]) -> dict:
+        from sasc.envs.info import max_obstacles, numeric_info
+
+        layout = getattr(self.env.unwrapped, "layout", None)
+        sasc_info = "safety_context" in info and layout is not None
+        out = numeric_info(info, max_obstacles(layout)) if sasc_info else {}
+        out.update(shared)
+        return out
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
         self._obs, self._info = obs, info
+        if self.numeric_info:
+            none = np.full(2, np.nan)
+            info = self._numeric(info, {"u_h": none, "u_a": none.copy(), "u": none.copy()})
+            info["mode"] = -1
         return obs, info
 
-    def step(self, action: Any):
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         if self._obs is None:
             from sasc.errors import StateError
 
@@ -96,7 +118,13 @@ class SharedControl(gym.Wrapper, gym.utils.RecordConstructorArgs):
         d = self.controller.decide(state, context, u_h)
         u = d["u"].astype(self.env.action_space.dtype)
         obs, reward, terminated, truncated, info = self.env.step(u)
+        self._obs, self._info = obs, info
+        if self.numeric_info:
+            from sasc.operators.trial import MODE_CODES
+
+            shared = {"u_h": u_h, "u_a": d["u_a"], "u": d["u"], "mode": MODE_CODES[d["mode"]]}
+            return obs, reward, terminated, truncated, self._numeric(info, shared)
         info = dict(info)
         info.update(u_h=u_h, u_a=d["u_a"], u=d["u"], mode=d["mode"], reason=d["reason"])
-        self._obs, self._info = obs, info
+        self._info = info
         return obs, reward, terminated, truncated, info

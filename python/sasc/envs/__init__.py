@@ -2,7 +2,9 @@
 
 Importing this package registers `sasc/LanderOpen-v0`,
 `sasc/LanderMovingObstacles-v0` and `sasc/LanderPassage-v0` (time limit
-3000 steps = 60 s).
+3000 steps = 60 s), each with the Rust-batched :class:`LanderVectorEnv` as
+its vector entry point: ``gym.make_vec(id, num_envs=8,
+vectorization_mode="vector_entry_point")``.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ for _name, _id in ENV_IDS.items():
         gym.register(
             id=_id,
             entry_point="sasc.envs.lander:LanderEnv",
+            vector_entry_point="sasc.envs.vector:LanderVectorEnv",
             kwargs={"layout": _name},
             max_episode_steps=MAX_EPISODE_STEPS,
         )

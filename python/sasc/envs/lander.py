@@ -10,10 +10,30 @@ import numpy as np
 from gymnasium import spaces
 
 from sasc import _sasc
+from sasc.envs.info import max_obstacles, numeric_info
 from sasc.envs.layout import Layout, resolve_layout
 from sasc.envs.render import Renderer
 
 FPS = 50
+
+
+def observation_space(layout: Layout) -> spaces.Box:
+    """The observation space of `layout`: world bounds + 20 m, velocities +-1e4."""
+    x0, x1, y0, y1 = layout.bounds
+    low = np.array([x0 - 20, y0 - 20, -3.1416, -1e4, -1e4, -1e4], dtype=np.float32)
+    high = np.array([x1 + 20, y1 + 20, 3.1416, 1e4, 1e4, 1e4], dtype=np.float32)
+    return spaces.Box(low, high, dtype=np.float32)
+
+
+def renderer_for(env: Any, renderer: Renderer | None) -> Renderer | None:
+    """`renderer`, or a new one for `env.layout`; None (with a warning) without a render_mode."""
+    if env.render_mode is None:
+        gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
+        return None
+    if renderer is None:
+        lay = env.layout
+        renderer = Renderer(lay.bounds, lay.ground_y, lay.finish_x, (lay.start.x, lay.start.y))
+    return renderer
 
 
 class LanderEnv(gym.Env):
@@ -90,6 +110,9 @@ class LanderEnv(gym.Env):
     * `render_mode`: `None`, `"rgb_array"` or `"human"`.
     * `config`: optional dict overriding the physics/reward config, e.g.
       `{"physics": {"dispersion": False, "enable_wind": True}}`.
+    * `numeric_info`: `True` gives fixed-shape numeric infos (outcome code,
+      NaN-padded obstacles; :mod:`sasc.envs.info`), e.g. for
+      `minari.DataCollector(record_infos=True)`.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": FPS}
@@ -99,7 +122,10 @@ class LanderEnv(gym.Env):
         layout: str | Layout = "open",
         render_mode: str | None = None,
         config: dict[str, Any] | None = None,
+        numeric_info: bool = False,
     ) -> None:
+        if not isinstance(numeric_info, bool):
+            raise TypeError(f"numeric_info: expected a bool, got {numeric_info!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode: expected one of {self.metadata['render_modes']} or None, "
@@ -110,18 +136,17 @@ class LanderEnv(gym.Env):
         self._core = _sasc.LanderCore(
             self.layout.to_json(), json.dumps(self.config) if config else None
         )
-        x0, x1, y0, y1 = self.layout.bounds
-        low = np.array([x0 - 20, y0 - 20, -3.1416, -1e4, -1e4, -1e4], dtype=np.float32)
-        high = np.array([x1 + 20, y1 + 20, 3.1416, 1e4, 1e4, 1e4], dtype=np.float32)
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.observation_space = observation_space(self.layout)
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self.render_mode = render_mode
         self.finish_x = float(self.layout.finish_x)
         self._bounds = np.array(self.layout.bounds, dtype=np.float64)
         self._ground_y = float(self.layout.ground_y)
+        self.numeric_info = numeric_info
+        self._k = max_obstacles(self.layout)
         self._renderer: Renderer | None = None
-        self._window = None
-        self._clock = None
+        self._window: Any = None  # pygame Surface of the human window
+        self._clock: Any = None
 
     @property
     def core(self) -> _sasc.LanderCore:
@@ -146,6 +171,8 @@ class LanderEnv(gym.Env):
         # Observation and info are built in Rust, every array fresh (users
         # keep infos; Gymnasium's checker rejects infos sharing data).
         obs, info = self._core.gym_reset(rust_seed, initial)
+        if self.numeric_info:
+            info = numeric_info(info, self._k)
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -166,29 +193,44 @@ class LanderEnv(gym.Env):
         # One Rust call validates the action (ValueError naming `action`),
         # steps, and builds a fresh observation and info.
         obs, reward, terminated, info = self._core.gym_step(action)
+        if self.numeric_info:
+            info = numeric_info(info, self._k)
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, False, info
 
+    def get_keys_to_action(self) -> dict[tuple[int, ...], np.ndarray]:
+        """Key map for ``gymnasium.utils.play`` (needs pygame): every combination of
+        main and side keys of :data:`sasc.envs.keys.KEYBOARD` (arrows, or W/A/D) ->
+        the action of ``sasc.operators.human.keys_to_action``. Use
+        ``play(env, noop=np.array(sasc.envs.keys.NOOP))``.
+        """
+        import itertools
+
+        import pygame
+
+        from sasc.envs.keys import KEYBOARD
+        from sasc.operators.human import keys_to_action
+
+        names = list(KEYBOARD)
+        mapping: dict[tuple[int, ...], np.ndarray] = {}
+        for layout in range(len(KEYBOARD["up"])):  # arrows, then W/A/D
+            codes = {k: getattr(pygame, KEYBOARD[k][layout]) for k in names}
+            for held in itertools.product((False, True), repeat=len(names)):
+                if any(held):
+                    keys = tuple(sorted(codes[k] for k, h in zip(names, held, strict=True) if h))
+                    pressed = dict(zip(names, held, strict=True))
+                    mapping[keys] = np.array(keys_to_action(pressed), dtype=np.float32)
+        return mapping
+
     def _scene(self) -> dict[str, Any]:
-        return {
-            "hull": self._core.hull_polygon(),
-            "legs": self._core.leg_polygons(),
-            "obstacles": self._core.obstacles(),
-            "engine": self._core.engine,
-            "hull_pose": self._core.hull_pose(),
-        }
+        return self._core.scene()
 
     def render(self) -> np.ndarray | None:
         """An RGB frame (`rgb_array`) or a window update (`human`)."""
-        if self.render_mode is None:
-            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array'")
-            return None
+        self._renderer = renderer_for(self, self._renderer)
         if self._renderer is None:
-            lay = self.layout
-            self._renderer = Renderer(
-                lay.bounds, lay.ground_y, lay.finish_x, (lay.start.x, lay.start.y)
-            )
+            return None
         frame = self._renderer.frame(self._scene())
         if self.render_mode == "rgb_array":
             return frame

@@ -3,6 +3,7 @@ and the runner that resumes an interrupted study where it stopped."""
 
 from __future__ import annotations
 
+from sasc.study.frames import load_trials
 from sasc.study.protocol import (
     ENVS,
     PARADIGMS,
@@ -24,7 +25,6 @@ from sasc.study.storage import (
     ConfigMismatchError,
     iter_trajectories,
     load_trajectory,
-    load_trials,
     trial_metrics,
 )
 

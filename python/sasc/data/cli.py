@@ -1,0 +1,39 @@
+"""``sasc data to-minari RUN_DIR --dataset-id ID``: a study run as a Minari dataset."""
+
+from __future__ import annotations
+
+import argparse
+
+from sasc.study.protocol import ENVS, PARADIGMS
+
+
+def _to_minari(args: argparse.Namespace) -> int:
+    from sasc.data.minari_export import to_minari
+
+    paradigm = None if args.paradigm == "all" else args.paradigm
+    ds = to_minari(args.run_dir, args.dataset_id, env=args.env, paradigm=paradigm)
+    print(
+        f"wrote Minari dataset {args.dataset_id}: {ds.total_episodes} episodes, "
+        f"{ds.total_steps} steps"
+    )
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Adds ``sasc data to-minari``."""
+    data = subparsers.add_parser("data", help="export study runs (Minari datasets)")
+    sub = data.add_subparsers(dest="data_command", required=True)
+    p = sub.add_parser(
+        "to-minari",
+        help="write a run's trials of one env as a Minari dataset",
+        description="One episode per stored trial; actions = the applied u; rewards and "
+        "terminations replayed from the trial's seed (checked against the recorded states). "
+        "Datasets go under $MINARI_DATASETS_PATH (default ~/.minari/datasets).",
+    )
+    p.add_argument("run_dir", help="the study's run directory")
+    p.add_argument("--dataset-id", required=True, help="e.g. sasc/passage-shared-v0")
+    p.add_argument("--env", choices=ENVS, default=None, help="env key (default: the run's only)")
+    p.add_argument(
+        "--paradigm", choices=(*PARADIGMS, "all"), default="shared", help="default: shared"
+    )
+    p.set_defaults(func=_to_minari)

@@ -1,0 +1,189 @@
+"""Study runs as Minari datasets (``pip install sasc[data]``).
+
+One Minari episode per stored trial of one environment: observations are the
+recorded states (float32, as the env's observations), actions the applied
+``u``. Rewards and terminations are recomputed by replaying ``u`` from the
+trial's seed in the Rust core; the replay must reproduce every recorded state
+(else :class:`ReplayMismatchError`), so the rewards are the ones the flight
+earned. Infos (``T + 1`` rows: the reset's, then every step's), fixed-shape
+and numeric as ``SharedControl(numeric_info=True)``'s:
+
+- ``u_h``, ``u_a``, ``u`` float64 (2,): NaN at reset;
+- ``mode`` int8: -1 at reset, then 0 accepted, 1 blocked, 2 replaced;
+- ``time`` float64 (s); ``outcome_code`` int64 (0 flying, 1..4 = ``OUTCOMES``);
+- ``obstacles`` float64 (K, 5) NaN-padded (K = the trial's largest count).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from sasc import _sasc
+from sasc.envs import ENV_IDS, OUTCOMES
+from sasc.errors import InvalidArgumentError, SascError
+from sasc.study import storage
+
+#: Info keys of every exported step (and of the reset row).
+INFO_KEYS = ("u_h", "u_a", "u", "mode", "time", "outcome_code", "obstacles")
+#: The env's state always agrees with the recorded one to this (m, rad, s).
+REPLAY_TOLERANCE = 1e-9
+
+
+class ReplayMismatchError(SascError, RuntimeError):
+    """A trial's recorded states are not what its seed and actions give."""
+
+
+def _minari():
+    try:
+        import minari
+    except ImportError as e:  # pragma: no cover - the data extra is missing
+        raise ImportError("Minari export needs `pip install sasc[data]`") from e
+    return minari
+
+
+def _replay(row: dict, traj: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Rewards (T,), outcome codes (T+1,) and whether the last step terminated."""
+    from sasc.operators.trial import core_seed
+
+    core = _sasc.LanderCore(_sasc.preset_layout(row["env"]))
+    states = traj["states"]
+    first = core.reset(core_seed(int(row["seed"])))
+    n = len(traj["u"])
+    rewards, codes = np.zeros(n), np.zeros(n + 1, dtype=np.int64)
+    worst = float(np.max(np.abs(first - states[0])))
+    for k, u in enumerate(traj["u"]):
+        s, r, outcome, *_ = core.step(u)
+        worst = max(worst, float(np.max(np.abs(s - states[k + 1]))))
+        rewards[k], codes[k + 1] = r, OUTCOMES.index(outcome)
+    if worst > REPLAY_TOLERANCE:
+        raise ReplayMismatchError(
+            f"trial {row['trial_id']}: replaying its seed and actions departs from the "
+            f"recorded states by {worst:.3g} (> {REPLAY_TOLERANCE:g})"
+        )
+    return rewards, codes, bool(codes[-1] != 0)
+
+
+def _infos(traj: dict[str, np.ndarray], codes: np.ndarray) -> dict[str, np.ndarray]:
+    nan_row = np.full((1, 2), np.nan)
+    infos = {key: np.concatenate([nan_row, traj[key]]) for key in ("u_h", "u_a", "u")}
+    infos["mode"] = np.concatenate([[-1], traj["mode"]]).astype(np.int8)
+    infos["time"] = np.asarray(traj["t"], dtype=np.float64)
+    infos["outcome_code"] = codes
+    infos["obstacles"] = np.asarray(traj["obstacles"], dtype=np.float64)
+    return infos
+
+
+def episode_buffers(
+    run_dir: str | os.PathLike, env: str, paradigm: str | None = None
+) -> Iterator[Any]:
+    """``minari.data_collector.EpisodeBuffer`` per stored trial of ``env`` (and ``paradigm``)."""
+    from minari.data_collector import EpisodeBuffer
+
+    for i, (row, traj) in enumerate(storage.iter_trajectories(run_dir, env=env, paradigm=paradigm)):
+        if len(traj["u"]) == 0:
+            continue
+        rewards, codes, terminated = _replay(row, traj)
+        n = len(rewards)
+        yield EpisodeBuffer(
+            id=i,
+            seed=int(row["seed"]),
+            observations=traj["states"].astype(np.float32),
+            actions=traj["u"].astype(np.float32),
+            rewards=list(rewards),
+            terminations=[False] * (n - 1) + [terminated],
+            truncations=[False] * (n - 1) + [not terminated],
+            infos=_infos(traj, codes),
+        )
+
+
+def to_minari(
+    run_dir: str | os.PathLike,
+    dataset_id: str,
+    *,
+    env: str | None = None,
+    paradigm: str | None = "shared",
+    author: str | None = None,
+    description: str | None = None,
+) -> Any:
+    """Writes a study run's trials of one env as the Minari dataset ``dataset_id``.
+
+    Args:
+        run_dir: the study's run directory.
+        dataset_id: Minari id, e.g. ``"sasc/passage-shared-v0"``.
+        env: env key (``"open"``, ``"moving"``, ``"passage"``); default: the
+            run's only env (a run with several needs one named).
+        paradigm: ``"shared"`` (default), ``"user"``, or None for both.
+        author, description: dataset metadata.
+
+    Returns:
+        The ``minari.MinariDataset`` (under ``$MINARI_DATASETS_PATH`` or ``~/.minari``).
+
+    Raises:
+        InvalidArgumentError: no such env in the run, or no trials selected.
+        ReplayMismatchError: a trajectory does not replay from its seed.
+    """
+    minari = _minari()
+    run_dir = Path(run_dir)
+    envs = sorted({row["env"] for row in storage.load_trials(run_dir)})
+    if env is None:
+        if len(envs) != 1:
+            raise InvalidArgumentError(f"env: the run has envs {envs}; name one")
+        env = envs[0]
+    if env not in envs:
+        raise InvalidArgumentError(f"env: expected one of the run's envs {envs}, got {env!r}")
+    buffers = list(episode_buffers(run_dir, env, paradigm))
+    if not buffers:
+        raise InvalidArgumentError(f"paradigm: no {paradigm} trials of {env} in {run_dir}")
+    import sasc
+
+    return minari.create_dataset_from_buffers(
+        dataset_id=dataset_id,
+        buffer=buffers,
+        env=ENV_IDS[env],
+        algorithm_name=f"sasc study ({paradigm or 'all paradigms'})",
+        author=author,
+        description=description
+        or f"sasc study run {run_dir.name}: {len(buffers)} {paradigm or ''} trials of {env}; "
+        "actions = applied u; infos u_h, u_a, u, mode, time, outcome_code, obstacles",
+        requirements=[f"sasc=={sasc.__version__}"],
+    )
+
+
+def demonstrations(dataset: Any, env: str, label: str = "u_h") -> Any:
+    """A Minari dataset written by :func:`to_minari` as
+    :class:`sasc.imitation.Demonstrations` (for ``train_policy``).
+
+    Args:
+        dataset: a ``minari.MinariDataset`` or its id.
+        env: the env key the episodes were flown in.
+        label: ``"u_h"`` (the operator's command) or ``"u"`` (the applied action).
+    """
+    from sasc.imitation.dataset import Trajectory, from_trajectories
+
+    if isinstance(dataset, str):
+        dataset = _minari().load_dataset(dataset)
+    trajectories = []
+    for ep in dataset.iterate_episodes():
+        info = ep.infos
+        missing = [k for k in INFO_KEYS if k not in info]
+        if missing:
+            raise InvalidArgumentError(f"dataset: episode {ep.id} lacks infos {missing}")
+        trajectories.append(
+            Trajectory(
+                trial_id=f"minari-{ep.id}",
+                row={"env": env, "seed": None},
+                t=np.asarray(info["time"], dtype=np.float64),
+                states=np.asarray(ep.observations, dtype=np.float64),
+                u_h=np.asarray(info["u_h"][1:], dtype=np.float64),
+                u_a=np.asarray(info["u_a"][1:], dtype=np.float64),
+                u=np.asarray(ep.actions, dtype=np.float64),
+                mode=np.asarray(info["mode"][1:], dtype=np.int8),
+                obstacles=np.asarray(info["obstacles"], dtype=np.float64),
+            )
+        )
+    return from_trajectories(trajectories, label=label, filters={"minari": dataset.spec.dataset_id})

@@ -1,0 +1,83 @@
+"""A study run round-trips through a Minari dataset and trains a policy."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+minari = pytest.importorskip("minari")
+
+from sasc.cli import main  # noqa: E402
+from sasc.data.minari_export import INFO_KEYS, ReplayMismatchError, demonstrations, to_minari  # noqa: E402
+from sasc.study import storage  # noqa: E402
+from sasc.study.runner import run_study, study_config  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    """Two participants, one real trial per cell in the passage (8 s limit)."""
+    d = tmp_path_factory.mktemp("run")
+    config = study_config(2, 1, ("passage",), seed=3, options={"max_time_s": 8})
+    run_study(d, config, executor="serial", progress=False)
+    return d
+
+
+@pytest.fixture()
+def datasets(tmp_path, monkeypatch):
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "minari"))
+    return tmp_path / "minari"
+
+
+def test_cli_writes_a_dataset_that_minari_loads_with_the_recorded_steps(run_dir, datasets, capsys):
+    assert main(["data", "to-minari", str(run_dir), "--dataset-id", "sasc/passage-shared-v0"]) == 0
+    assert "episodes" in capsys.readouterr().out
+    ds = minari.load_dataset("sasc/passage-shared-v0")
+    rows = [r for r in storage.load_trials(run_dir) if r["paradigm"] == "shared"]
+    assert ds.total_episodes == len(rows) == 2
+    assert ds.spec.env_spec.id == "sasc/LanderPassage-v0"
+    for ep, row in zip(ds.iterate_episodes(), rows, strict=True):
+        traj = storage.load_trajectory(run_dir, row["trial_id"])
+        n = row["n_steps"]
+        np.testing.assert_array_equal(ep.observations, traj["states"].astype(np.float32))
+        np.testing.assert_array_equal(ep.actions, traj["u"].astype(np.float32))
+        assert len(ep.rewards) == n and np.isfinite(ep.rewards).all()
+        assert ep.terminations[-1] == (row["outcome"] != "timeout")
+        assert ep.truncations[-1] == (row["outcome"] == "timeout")
+        assert not ep.terminations[:-1].any()
+        assert set(INFO_KEYS) <= set(ep.infos)
+        assert np.isnan(ep.infos["u_h"][0]).all() and ep.infos["mode"][0] == -1
+        np.testing.assert_array_equal(ep.infos["mode"][1:], traj["mode"])
+        np.testing.assert_array_equal(ep.infos["u_h"][1:], traj["u_h"])
+    # The replayed rewards are the env's: the terminal reward of a crash or success.
+    last = [ep.rewards[-1] for ep in ds.iterate_episodes()]
+    for r, row in zip(last, rows, strict=True):
+        if row["outcome"] == "success":
+            assert r > 50
+        elif row["outcome"] != "timeout":
+            assert r < -50
+
+
+def test_a_minari_dataset_trains_a_policy(run_dir, datasets):
+    pytest.importorskip("torch")
+    from sasc.imitation.train import TrainConfig, train_policy
+
+    to_minari(run_dir, "sasc/passage-all-v0", paradigm=None)
+    demos = demonstrations("sasc/passage-all-v0", "passage")
+    assert len(demos) == sum(r["n_steps"] for r in storage.load_trials(run_dir))
+    result = train_policy(demos, TrainConfig(epochs=3, val_fraction=0.0), progress=False)
+    assert result.policy.act(demos.states[0]).shape == (2,)
+    losses = [h["train_loss"] for h in result.history]
+    assert losses[-1] < losses[0]
+
+
+def test_tampered_trajectories_and_bad_arguments_are_refused(run_dir, datasets, tmp_path):
+    with pytest.raises(ValueError, match="env"):
+        to_minari(run_dir, "sasc/x-v0", env="open")
+    row = storage.load_trials(run_dir)[0]
+    traj = storage.load_trajectory(run_dir, row["trial_id"])
+    traj["u"][0] = -traj["u"][0] + 0.5  # not what was flown
+    bad = tmp_path / "bad"
+    storage.init_run(bad, storage.load_config(run_dir))
+    storage.store_trial(bad, row, traj, None)
+    with pytest.raises(ReplayMismatchError, match=row["trial_id"]):
+        to_minari(bad, "sasc/bad-v0", paradigm=None)
