@@ -9,7 +9,9 @@ offset to the finish line, the heading as (cos, sin), the velocities -- not
 the physical state. :class:`sasc.control.SharedControl` needs the physical
 state ``[x, y, theta, vx, vy, omega]`` and the safety context (ground,
 bounds, obstacles); ``state_adapter`` recovers them from the observation and
-info. The Koopman model is the lander's (dynamics do not depend on the world).
+info. The Koopman model is the lander's: the world is passed as ``layout=``
+to the registered passage id, whose default model SharedControl looks up
+(the dynamics do not depend on the world).
 A blind operator that always fires main engine and pushes right crashes
 alone; under shared control it is kept off the boulders and the ground.
 """
@@ -21,8 +23,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from sasc.control import SharedControl, default_model
-from sasc.envs import LanderEnv, Layout, Obstacle, StartRegion
+from sasc.control import SharedControl
+from sasc.envs import ENV_IDS, LanderEnv, Layout, Obstacle, StartRegion
 
 WORLD = Layout(
     bounds=(-10.0, 60.0, 0.0, 40.0),
@@ -82,11 +84,8 @@ def main(argv: list[str] | None = None) -> dict[str, list[str]]:
     p.add_argument("--seed", type=int, default=0, help="a development seed (< 100)")
     args = p.parse_args(argv)
     alone = RelativeLander(LanderEnv(WORLD))
-    shared = SharedControl(
-        RelativeLander(LanderEnv(WORLD)),
-        model=default_model("passage"),
-        state_adapter=relative_adapter,
-    )
+    world = gym.make(ENV_IDS["passage"], layout=WORLD)
+    shared = SharedControl(RelativeLander(world), state_adapter=relative_adapter)
     result = {"alone": fly(alone, args.episodes, args.seed)}
     result["shared"] = fly(shared, args.episodes, args.seed)
     for key, outs in result.items():

@@ -18,8 +18,11 @@ SINGLE = {
     "moving": "ce9e35070d83bb168926843ce1276208c6dbb89498b80384668663fc39698fb2",
     "passage": "0ff59f1275283ee97986d40b7ec92e65d9af8326e19d11e67bb6c563bc29e2b8",
 }
+# Re-recorded when the vector env's infos gained the Gymnasium masks, a reset
+# info and final_info (VectorEnv contract); its observations, rewards, flags,
+# final_obs and outcome codes were checked equal to the previous code's.
 VECTOR = {
-    "moving": "dd1e4be51b00c31130d557ac6793ab68ef0c8972e013aa3094399bf24aef10a1",
+    "moving": "4ee97afef6be1901a787976b4ff1ed695ce3c815d4b95c37070194436e821453",
 }
 
 

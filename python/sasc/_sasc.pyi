@@ -7,7 +7,7 @@ from typing import Any, Literal, final
 import numpy as np
 import numpy.typing as npt
 from numpy.typing import ArrayLike, NDArray
-from typing_extensions import Self, disjoint_base
+from typing_extensions import Self
 
 _F64 = npt.NDArray[np.float64]
 
@@ -32,7 +32,6 @@ def validate_layout(json: str) -> None:
     """Raises sasc.errors.LayoutError (ValueError) saying what is wrong."""
 
 @final
-@disjoint_base
 class LanderCore:
     """One lander episode; states are [x, y, theta, vx, vy, omega] of the hull COM."""
 
@@ -100,7 +99,6 @@ class LanderCore:
     def leg_poses(self) -> NDArray[np.float64]: ...  # (2, 3) x, y, angle
 
 @final
-@disjoint_base
 class BatchLander:
     """n episodes stepped together (GIL released), auto-reset, optional time limit."""
 
@@ -142,7 +140,6 @@ class BatchLander:
 # Fragment of sasc/_sasc.pyi: the control room (Edmd, KoopmanModel, SafetyController).
 
 @final
-@disjoint_base
 class Edmd:
     def __new__(
         cls,
@@ -161,7 +158,6 @@ class Edmd:
     ) -> tuple[KoopmanModel, dict[str, Any]]: ...
 
 @final
-@disjoint_base
 class KoopmanModel:
     @property
     def dt(self) -> float: ...
@@ -189,7 +185,6 @@ class KoopmanModel:
     def load(path: str | PathLike[str]) -> KoopmanModel: ...
 
 @final
-@disjoint_base
 class SafetyController:
     def __new__(cls, model: KoopmanModel, **config: Any) -> Self: ...
     @property
@@ -208,7 +203,6 @@ class SafetyController:
 # Fragment of sasc/_sasc.pyi: the imitation room (crates/sasc-py/src/mlp.rs).
 
 @final
-@disjoint_base
 class MlpPolicy:
     """A learnt policy pi_il evaluated in Rust (dense layers + ReLU + argmax per head)."""
 

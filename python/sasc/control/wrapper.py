@@ -92,8 +92,9 @@ class SharedControl(gym.Wrapper[Any, np.ndarray, Any, Any], gym.utils.RecordCons
         from sasc.envs.info import max_obstacles, numeric_info
 
         layout = getattr(self.env.unwrapped, "layout", None)
-        sasc_info = "safety_context" in info and layout is not None
-        out = numeric_info(info, max_obstacles(layout)) if sasc_info else {}
+        out: dict[str, Any] = {}
+        if "safety_context" in info and layout is not None:
+            out = numeric_info(info, max_obstacles(layout))
         out.update(shared)
         return out
 

@@ -16,6 +16,7 @@ and numeric as ``SharedControl(numeric_info=True)``'s:
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterator
 from pathlib import Path
@@ -60,6 +61,9 @@ def _replay(row: dict, traj: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndar
         s, r, outcome, *_ = core.step(u)
         worst = max(worst, float(np.max(np.abs(s - states[k + 1]))))
         rewards[k], codes[k + 1] = r, OUTCOMES.index(outcome)
+        if outcome is not None and k + 1 < n:
+            worst = math.inf  # the replayed flight ended before the recorded one
+            break
     if worst > REPLAY_TOLERANCE:
         raise ReplayMismatchError(
             f"trial {row['trial_id']}: replaying its seed and actions departs from the "

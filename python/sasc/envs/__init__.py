@@ -11,10 +11,11 @@ from __future__ import annotations
 
 import gymnasium as gym
 
+from sasc.envs.info import OUTCOMES
 from sasc.envs.lander import LanderEnv
 from sasc.envs.layout import PRESETS, Layout, Obstacle, Spawner, StartRegion, resolve_layout
 from sasc.envs.scripted import ScriptedPilot
-from sasc.envs.vector import OUTCOMES, LanderVectorEnv
+from sasc.envs.vector import LanderVectorEnv
 
 #: Episode length limit of the registered ids (steps at 50 Hz).
 MAX_EPISODE_STEPS = 3000
