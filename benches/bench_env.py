@@ -76,7 +76,9 @@ def vector_rate(env, actions: np.ndarray, seconds: float) -> float:
 
 
 def make_vector(mode: str, n: int, shared: bool = False):
-    env = gym.make_vec(ENV_IDS["moving"], num_envs=n, vectorization_mode=mode)
+    # Python's vector envs stack the infos: they need the fixed-shape ones.
+    kwargs = {} if mode == "vector_entry_point" else {"numeric_info": True}
+    env = gym.make_vec(ENV_IDS["moving"], num_envs=n, vectorization_mode=mode, **kwargs)
     return SharedControlVector(env) if shared else env
 
 
