@@ -23,7 +23,12 @@ import sys
 from sasc.errors import SascError
 
 #: Modules whose ``register(subparsers)`` adds subcommands when importable.
-PLUGINS: tuple[str, ...] = ("sasc.imitation.cli", "sasc.operators.cli", "sasc.bench.cli")
+PLUGINS: tuple[str, ...] = (
+    "sasc.imitation.cli",
+    "sasc.operators.cli",
+    "sasc.bench.cli",
+    "sasc.data.cli",
+)
 
 
 def _positive_int(text: str) -> int:
