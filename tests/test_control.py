@@ -155,7 +155,7 @@ def test_controller_rejects_bad_input():
         SafetyController(m, nominal="bang")
     with pytest.raises(InvalidArgumentError, match="unknown option"):
         SafetyController(m, horizn=1.0)
-    assert SafetyController(m, lookahead=0.0).config["lookahead"] == 0.0
+    assert SafetyController(m, lookahead=0.0).config["lookahead"] is None  # 0 is off
 
 
 def test_decide_batch_matches_decide():

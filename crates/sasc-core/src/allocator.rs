@@ -14,7 +14,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::cost::{hull_clearance_sc, HULL_EXTENT};
+use crate::cost::{hull_clearance_sc, BODY_POINTS, HULL_EXTENT};
 use crate::error::{Result, SascError};
 use crate::koopman::{KoopmanModel, ModelInput, Workspace};
 use crate::sac::action_to_engine;
@@ -62,6 +62,12 @@ pub enum Reason {
     PredictedGround,
     PredictedEdge,
     PredictedTilt,
+    /// The backup (the autonomy's stabilising feedback) taking over after the
+    /// operator's input could not keep the hull off an obstacle, the ground
+    /// or an edge (see [`UnsafePredicate::recover`]).
+    UnrecoverableObstacle,
+    UnrecoverableGround,
+    UnrecoverableEdge,
 }
 
 impl Reason {
@@ -78,6 +84,9 @@ impl Reason {
             Reason::PredictedGround => "predicted_ground",
             Reason::PredictedEdge => "predicted_edge",
             Reason::PredictedTilt => "predicted_tilt",
+            Reason::UnrecoverableObstacle => "unrecoverable_obstacle",
+            Reason::UnrecoverableGround => "unrecoverable_ground",
+            Reason::UnrecoverableEdge => "unrecoverable_edge",
         }
     }
 
@@ -90,6 +99,31 @@ impl Reason {
             r => r,
         }
     }
+}
+
+/// The first six [`BODY_POINTS`] are the hull's corners (its touching the
+/// ground is the crash), the rest the legs' knees and feet.
+const HULL_POINTS: usize = 6;
+/// A predicted leg touch-down slower than this (m/s, descent) and more
+/// upright than [`LAND_TILT`] (rad) is a landing: the legs take it, the
+/// hull stays off the ground. Faster or more tilted, the hull follows.
+const LAND_SPEED: f64 = 1.0;
+const LAND_TILT: f64 = 0.3;
+
+/// An env action in `model`'s input space.
+#[inline]
+fn model_input(model: &KoopmanModel, u: &Action) -> Action {
+    match model.input() {
+        ModelInput::Action => *u,
+        ModelInput::Engine => action_to_engine(u),
+    }
+}
+
+/// What a predicted state meets.
+enum Contact {
+    Clear,
+    Landed,
+    Hit(Reason),
 }
 
 /// Default [`UnsafePredicate::edge_tilt`] (rad) and its reach (m).
@@ -131,6 +165,20 @@ pub struct UnsafePredicate {
     /// a dodge of a crossing obstacle takes about a second, longer than is
     /// useful for the ground/edge/tilt limits with the input held.
     pub obstacle_lookahead: f64,
+    /// Recoverability (a backup-controller safety filter, in the spirit of
+    /// Wabersich & Zeilinger's predictive safety filter and Gurriet & Ames'
+    /// backup CBFs): the action the allocator would apply is held for this
+    /// long (s) on the model, then the autonomy's stabilising feedback takes
+    /// over for `recover_horizon`; unsafe if along the way the hull comes
+    /// within `recover_margin` of an obstacle (moving at its velocity), the
+    /// ground or a world edge. A slow upright leg touch-down ends the check
+    /// as safe. None disables.
+    pub recover: Option<f64>,
+    /// How long (s) the backup must keep the lander clear.
+    pub recover_horizon: f64,
+    /// Clearance (m) the predicted hull keeps from obstacles, ground and
+    /// edges (covers the model's prediction error).
+    pub recover_margin: f64,
 }
 
 impl Default for UnsafePredicate {
@@ -145,6 +193,9 @@ impl Default for UnsafePredicate {
             edge_tilt_distance: EDGE_TILT_DISTANCE,
             lookahead: 0.6,
             obstacle_lookahead: 1.0,
+            recover: None,
+            recover_horizon: 1.5,
+            recover_margin: 0.25,
         }
     }
 }
@@ -162,6 +213,7 @@ impl UnsafePredicate {
             edge_tilt_distance: EDGE_TILT_DISTANCE,
             lookahead: 0.0,
             obstacle_lookahead: 0.0,
+            ..Self::default()
         }
     }
 
@@ -174,6 +226,7 @@ impl UnsafePredicate {
             ("edge_distance", self.edge_distance),
             ("tilt", self.tilt),
             ("edge_tilt", self.edge_tilt),
+            ("recover", self.recover),
         ] {
             if let Some(v) = v {
                 if !v.is_finite() {
@@ -188,9 +241,18 @@ impl UnsafePredicate {
                 self.edge_tilt_distance.to_string(),
             ));
         }
+        if !(self.recover_margin.is_finite() && self.recover_margin >= 0.0) {
+            return Err(SascError::arg(
+                "recover_margin",
+                "a finite value >= 0 m",
+                self.recover_margin.to_string(),
+            ));
+        }
         for (n, v) in [
             ("lookahead", self.lookahead),
             ("obstacle_lookahead", self.obstacle_lookahead),
+            ("recover", self.recover.unwrap_or(0.0)),
+            ("recover_horizon", self.recover_horizon),
         ] {
             if !(v.is_finite() && (0.0..=5.0).contains(&v)) {
                 return Err(SascError::arg(n, "a value in [0, 5] s", v.to_string()));
@@ -295,10 +357,7 @@ impl UnsafePredicate {
         if steps == 0 {
             return None;
         }
-        let u = match model.input() {
-            ModelInput::Action => *u_h,
-            ModelInput::Engine => action_to_engine(u_h),
-        };
+        let u = model_input(model, u_h);
         let mut xk = *x;
         let mut sc = x[2].sin_cos();
         for k in 1..=steps {
@@ -314,6 +373,79 @@ impl UnsafePredicate {
                 if let Some(r) = self.check_body(&xk, ctx) {
                     return Some(r.predicted());
                 }
+            }
+        }
+        None
+    }
+}
+
+impl UnsafePredicate {
+    /// What the hull at predicted state `x` (time offset `t`) meets.
+    #[inline(always)]
+    fn contact(&self, x: &State, (s, co): (f64, f64), t: f64, ctx: &SafetyContext) -> Contact {
+        let m = self.recover_margin;
+        for c in &ctx.obstacles {
+            let reach = c.radius + HULL_EXTENT + m;
+            let o = c.center_at(t);
+            let (dx, dy) = (x[0] - o[0], x[1] - o[1]);
+            if dx * dx + dy * dy < reach * reach
+                && hull_clearance_sc([x[0], x[1], x[2]], (s, co), c, t).0 < m
+            {
+                return Contact::Hit(Reason::UnrecoverableObstacle);
+            }
+        }
+        let [x0, x1, _, y1] = ctx.bounds;
+        if x[0] - x0 < m || x1 - x[0] < m || y1 - x[1] < m {
+            return Contact::Hit(Reason::UnrecoverableEdge);
+        }
+        let (mut hull, mut legs) = (f64::INFINITY, f64::INFINITY);
+        for (i, b) in BODY_POINTS.iter().enumerate() {
+            let y = x[1] + s * b[0] + co * b[1];
+            if i < HULL_POINTS {
+                hull = hull.min(y);
+            } else {
+                legs = legs.min(y);
+            }
+        }
+        if hull - ctx.ground_y < m {
+            return Contact::Hit(Reason::UnrecoverableGround);
+        }
+        if legs <= ctx.ground_y {
+            return if x[4] > -LAND_SPEED && x[2].abs() < LAND_TILT {
+                Contact::Landed
+            } else {
+                Contact::Hit(Reason::UnrecoverableGround)
+            };
+        }
+        Contact::Clear
+    }
+
+    /// The recoverability check ([`Self::recover`]): `u` (env action) held,
+    /// then `backup` (model input space) until `recover_horizon`.
+    pub fn check_recover<F: Fn(&State) -> Action>(
+        &self,
+        x: &State,
+        ctx: &SafetyContext,
+        u: &Action,
+        model: &KoopmanModel,
+        ws: &mut Workspace,
+        backup: F,
+    ) -> Option<Reason> {
+        let hold = self.recover?;
+        let dt = model.dt();
+        let n_hold = (hold / dt).round() as usize;
+        let n = n_hold + (self.recover_horizon / dt).round() as usize;
+        let u = model_input(model, u);
+        let mut xk = *x;
+        let mut sc = x[2].sin_cos();
+        for k in 1..=n {
+            let uk = if k <= n_hold { u } else { backup(&xk) };
+            xk = model.step_sc(&xk, sc, &uk, ws);
+            sc = xk[2].sin_cos();
+            match self.contact(&xk, sc, k as f64 * dt, ctx) {
+                Contact::Clear => {}
+                Contact::Landed => return None,
+                Contact::Hit(r) => return Some(r),
             }
         }
         None

@@ -475,6 +475,27 @@ impl Sac {
         }
     }
 
+    /// Sets the stabilising feedback's gains and obstacle dodge for a
+    /// decision at `x` (done by `compute` with the `Stabilize` nominal).
+    pub fn prepare_feedback(&mut self, x: &State, ctx: &SafetyContext) {
+        self.gains = self.gains(x);
+        let inv = |v: f64| if v.abs() > 1e-6 { 1.0 / v } else { 0.0 };
+        self.inv_gains = [
+            inv(self.gains.ax_theta),
+            inv(self.gains.b_side),
+            inv(self.gains.a_main),
+        ];
+        self.dodge = dodge_velocity(x, ctx);
+    }
+
+    /// The stabilising feedback at `x` with the gains of the last
+    /// [`Self::prepare_feedback`]: the backup controller of the
+    /// recoverability check (model input space).
+    #[inline(always)]
+    pub fn feedback(&self, x: &State) -> Action {
+        self.stabilize(x)
+    }
+
     /// The stabilising feedback at `x` (model input space, within the input
     /// bounds but not projected onto the engines' feasible set: the model is
     /// affine in the input, so a fractional command is its average effect).
@@ -509,14 +530,7 @@ impl Sac {
     fn nominal(&mut self, x: &State, ctx: &SafetyContext, u_h: &Action) -> Action {
         match self.cfg.nominal {
             Nominal::Stabilize => {
-                self.gains = self.gains(x);
-                let inv = |v: f64| if v.abs() > 1e-6 { 1.0 / v } else { 0.0 };
-                self.inv_gains = [
-                    inv(self.gains.ax_theta),
-                    inv(self.gains.b_side),
-                    inv(self.gains.a_main),
-                ];
-                self.dodge = dodge_velocity(x, ctx);
+                self.prepare_feedback(x, ctx);
                 self.stabilize(x)
             }
             Nominal::Zero => match self.model.input() {

@@ -5,10 +5,73 @@ use std::sync::Arc;
 
 use crate::allocator::{Allocator, Mode, Reason, UnsafePredicate};
 use crate::cost::SafetyCost;
-use crate::error::{ensure_finite, Result};
+use crate::error::{ensure_finite, Result, SascError};
 use crate::koopman::{KoopmanModel, Workspace};
-use crate::sac::{Sac, SacConfig, SacOutput};
+use crate::sac::{Nominal, Sac, SacConfig, SacOutput};
 use crate::scene::{Action, SafetyContext, State};
+
+/// Names accepted by [`ControllerConfig::preset`].
+pub const PRESETS: [&str; 2] = ["default", "paper"];
+
+/// The paper's unsafe() threshold: centre of mass to the nearest obstacle's
+/// surface (m). The paper calls it "empirically chosen" without a value;
+/// 1.5 m is the value sasc used before the hull predicate.
+pub const PAPER_OBSTACLE_DISTANCE: f64 = 1.5;
+
+/// Every option of a [`SharedController`], as one value.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControllerConfig {
+    pub sac: SacConfig,
+    pub cost: SafetyCost,
+    pub predicate: UnsafePredicate,
+    pub allocator: Allocator,
+}
+
+impl ControllerConfig {
+    /// A named configuration: `"default"` (sasc's defaults, docs/control.md)
+    /// or `"paper"` (the paper's method as written: its cost weights, no
+    /// ground or edge terms, the obstacle barrier on the centre of mass,
+    /// unsafe() = distance to the nearest obstacle, SAC with saclib's
+    /// settings, the hover-trim nominal and the full application-time search).
+    pub fn preset(name: &str) -> Result<Self> {
+        match name {
+            "default" => Ok(Self::default()),
+            "paper" => Ok(Self::paper()),
+            _ => Err(SascError::arg(
+                "preset",
+                &format!("one of {}", PRESETS.join(", ")),
+                format!("{name:?}"),
+            )),
+        }
+    }
+
+    fn paper() -> Self {
+        let horizon = 0.5;
+        ControllerConfig {
+            sac: SacConfig {
+                horizon,
+                nominal: Nominal::Hover,
+                search_window: horizon,
+                ..SacConfig::default()
+            },
+            cost: SafetyCost {
+                w_theta: 15.0,
+                w_vx: 1.0,
+                w_vy: 1.0,
+                w_omega: 10.0,
+                obstacle_scale: 2.0,
+                obstacle_speed_scale: 0.0,
+                ground_scale: 0.0,
+                ground_speed_scale: 0.0,
+                edge_scale: 0.0,
+                hull: false,
+                ..SafetyCost::default()
+            },
+            predicate: UnsafePredicate::paper(PAPER_OBSTACLE_DISTANCE),
+            allocator: Allocator::default(),
+        }
+    }
+}
 
 /// One shared-control decision.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,6 +114,11 @@ impl SharedController {
         })
     }
 
+    /// Builds the controller from one [`ControllerConfig`].
+    pub fn from_config(model: Arc<KoopmanModel>, c: ControllerConfig) -> Result<Self> {
+        Self::new(model, c.cost, c.sac, c.predicate, c.allocator)
+    }
+
     /// The SAC controller.
     pub fn sac(&self) -> &Sac {
         &self.sac
@@ -62,6 +130,15 @@ impl SharedController {
     /// The allocator.
     pub fn allocator(&self) -> &Allocator {
         &self.allocator
+    }
+    /// Every option, as one value.
+    pub fn controller_config(&self) -> ControllerConfig {
+        ControllerConfig {
+            sac: *self.sac.config(),
+            cost: *self.sac.cost(),
+            predicate: self.predicate,
+            allocator: self.allocator,
+        }
     }
 
     /// The autonomy alone (pi_sa-a): SAC's action at `x`.
@@ -76,9 +153,23 @@ impl SharedController {
         ensure_finite("u_h", &u_h)?;
         let u_h = [u_h[0].clamp(-1.0, 1.0), u_h[1].clamp(-1.0, 1.0)];
         let out = self.sac.compute(x, ctx, &u_h)?;
-        let verdict = self
+        let mut verdict = self
             .predicate
             .check(x, ctx, &u_h, self.sac.model(), &mut self.ws);
+        if verdict.is_none() && self.predicate.recover.is_some() {
+            // Certify what would be applied if the state were safe (u_h, or
+            // the blocked action), with the stabilising feedback as backup.
+            if self.sac.config().nominal != Nominal::Stabilize {
+                self.sac.prepare_feedback(x, ctx);
+            }
+            let (u_safe, _, _) = self.allocator.allocate(None, &u_h, &out.u_a);
+            let sac = &self.sac;
+            verdict =
+                self.predicate
+                    .check_recover(x, ctx, &u_safe, sac.model(), &mut self.ws, |xk| {
+                        sac.feedback(xk)
+                    });
+        }
         let (u, mode, reason) = self.allocator.allocate(verdict, &u_h, &out.u_a);
         Ok(Decision {
             u,

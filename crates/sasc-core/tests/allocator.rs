@@ -96,3 +96,51 @@ fn predictive_predicate_hands_over_before_the_static_one() {
     assert!(stat.decide(&[f64::NAN; 6], &c, hover).is_err());
     assert!(stat.decide(&x, &c, [f64::INFINITY, 0.0]).is_err());
 }
+
+#[test]
+fn presets_are_named_configurations() {
+    use sasc_core::shared::{ControllerConfig, PAPER_OBSTACLE_DISTANCE, PRESETS};
+    assert_eq!(PRESETS, ["default", "paper"]);
+    assert_eq!(
+        ControllerConfig::preset("default").unwrap(),
+        ControllerConfig::default()
+    );
+    let p = ControllerConfig::preset("paper").unwrap();
+    assert_eq!(p.predicate, UnsafePredicate::paper(PAPER_OBSTACLE_DISTANCE));
+    assert_eq!((p.cost.w_vx, p.cost.w_vy, p.cost.hull), (1.0, 1.0, false));
+    assert!(ControllerConfig::preset("textbook").is_err());
+    assert!(SharedController::from_config(Arc::new(fitted()), p).is_ok());
+}
+
+#[test]
+fn recoverability_flags_a_dive_the_fixed_limits_miss() {
+    let model = Arc::new(fitted());
+    let only = UnsafePredicate {
+        recover: Some(0.2),
+        ..UnsafePredicate::paper(1.0)
+    };
+    let mut c = SharedController::new(
+        model,
+        SafetyCost::default(),
+        SacConfig::default(),
+        only,
+        Allocator::default(),
+    )
+    .unwrap();
+    let free = SafetyContext {
+        obstacles: vec![],
+        ..ctx()
+    };
+    // 3.5 m above the ground, falling at 6 m/s, engines cut.
+    let dive = [10.0, 3.5, 0.0, 0.0, -6.0, 0.0];
+    let d = c.decide(&dive, &free, [-1.0, 0.0]).unwrap();
+    assert_eq!(
+        (d.mode, d.reason),
+        (Mode::Replaced, Reason::UnrecoverableGround)
+    );
+    let hover = [10.0, 9.0, 0.0, 0.0, 0.0, 0.0];
+    assert_ne!(
+        c.decide(&hover, &free, [0.2, 0.0]).unwrap().mode,
+        Mode::Replaced
+    );
+}

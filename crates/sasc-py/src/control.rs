@@ -5,10 +5,9 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
-use sasc_core::allocator::{Allocator, OnDisagree, UnsafePredicate};
-use sasc_core::cost::SafetyCost;
-use sasc_core::sac::{Nominal, SacConfig};
-use sasc_core::shared::SharedController;
+use sasc_core::allocator::OnDisagree;
+use sasc_core::sac::Nominal;
+use sasc_core::shared::{ControllerConfig, SharedController, PRESETS};
 use sasc_core::{Circle, SafetyContext, SascError};
 
 use crate::error::{to_py, IntoPyResult};
@@ -48,6 +47,9 @@ const KEYS: &[&str] = &[
     "edge_tilt_distance",
     "lookahead",
     "obstacle_lookahead",
+    "recover",
+    "recover_horizon",
+    "recover_margin",
     "on_disagree",
 ];
 
@@ -138,11 +140,110 @@ pub fn fill_context<'py>(d: &Bound<'py, PyAny>, ctx: &mut SafetyContext) -> PyRe
     Ok(())
 }
 
+/// The core controller of `preset` with `config`'s options laid over it.
+fn build(
+    model: &PyKoopmanModel,
+    preset: &str,
+    config: Option<&Bound<'_, PyDict>>,
+) -> PyResult<SharedController> {
+    let mut c = ControllerConfig::preset(preset).py()?;
+    if let Some(cfg) = config {
+        for (k, v) in cfg.iter() {
+            let k: String = k.extract()?;
+            set_option(&mut c, &k, &v)?;
+        }
+    }
+    SharedController::from_config(model.inner.clone(), c).py()
+}
+
+/// A look-ahead in s; None (off) is 0.
+fn lookahead(v: &Bound<'_, PyAny>, k: &str) -> PyResult<f64> {
+    Ok(opt_f64(v, k)?.unwrap_or(0.0))
+}
+
+/// Sets one option by name (the names of `KEYS`).
+fn set_option(c: &mut ControllerConfig, k: &str, v: &Bound<'_, PyAny>) -> PyResult<()> {
+    let num = |v: &Bound<'_, PyAny>| -> PyResult<f64> {
+        v.extract::<f64>()
+            .map_err(|_| bad(k, "a number", v.to_string()))
+    };
+    let (sac, cost, pred, alloc) = (&mut c.sac, &mut c.cost, &mut c.predicate, &mut c.allocator);
+    match k {
+        "horizon" => sac.horizon = num(v)?,
+        "gamma" => sac.gamma = num(v)?,
+        "r" => {
+            let r: Vec<f64> = v
+                .extract()
+                .map_err(|_| bad("r", "two numbers", v.to_string()))?;
+            if r.len() != 2 {
+                return Err(bad("r", "two numbers", format!("{} values", r.len())));
+            }
+            sac.r = [r[0], r[1]];
+        }
+        "beta" => sac.beta = num(v)?,
+        "max_duration" => sac.max_duration = num(v)?,
+        "backtracks" => {
+            sac.backtracks = v
+                .extract()
+                .map_err(|_| bad("backtracks", "an integer >= 0", v.to_string()))?
+        }
+        "omega" => sac.omega = num(v)?,
+        "search_window" => sac.search_window = num(v)?,
+        "nominal" => sac.nominal = Nominal::parse(&v.extract::<String>()?).py()?,
+        "w_theta" => cost.w_theta = num(v)?,
+        "w_vx" => cost.w_vx = num(v)?,
+        "w_vy" => cost.w_vy = num(v)?,
+        "w_omega" => cost.w_omega = num(v)?,
+        "barrier_weight" => cost.barrier_weight = num(v)?,
+        "order" => {
+            cost.order = v
+                .extract()
+                .map_err(|_| bad("order", "an integer", v.to_string()))?
+        }
+        "obstacle_scale" => cost.obstacle_scale = num(v)?,
+        "obstacle_speed_scale" => cost.obstacle_speed_scale = num(v)?,
+        "ground_scale" => cost.ground_scale = num(v)?,
+        "ground_speed_scale" => cost.ground_speed_scale = num(v)?,
+        "edge_scale" => cost.edge_scale = num(v)?,
+        "body_radius" => cost.body_radius = num(v)?,
+        "ground_margin" => cost.ground_margin = num(v)?,
+        "min_clearance" => cost.min_clearance = num(v)?,
+        "hull" => {
+            cost.hull = v
+                .extract()
+                .map_err(|_| bad("hull", "a bool", v.to_string()))?
+        }
+        "obstacle_clearance" => pred.obstacle_clearance = opt_f64(v, k)?,
+        "obstacle_lookahead" => pred.obstacle_lookahead = lookahead(v, k)?,
+        "obstacle_distance" => pred.obstacle_distance = opt_f64(v, k)?,
+        "ground_distance" => pred.ground_distance = opt_f64(v, k)?,
+        "edge_distance" => pred.edge_distance = opt_f64(v, k)?,
+        "tilt" => pred.tilt = opt_f64(v, k)?,
+        "edge_tilt" => pred.edge_tilt = opt_f64(v, k)?,
+        "edge_tilt_distance" => pred.edge_tilt_distance = num(v)?,
+        "lookahead" => pred.lookahead = lookahead(v, k)?,
+        "recover" => pred.recover = opt_f64(v, k)?,
+        "recover_horizon" => pred.recover_horizon = num(v)?,
+        "recover_margin" => pred.recover_margin = num(v)?,
+        "on_disagree" => alloc.on_disagree = OnDisagree::parse(&v.extract::<String>()?).py()?,
+        other => {
+            return Err(bad(
+                other,
+                &format!("one of {}", KEYS.join(", ")),
+                "an unknown option".into(),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// SaSC: SAC on a Koopman model with the safety-only cost, allocated against
 /// the operator by Sa-MDA.
 ///
 /// Args:
 ///     model: a fitted KoopmanModel.
+///     preset: "default" (sasc's defaults) or "paper" (the paper's method,
+///         docs/control.md); ``config`` is laid over it.
 ///     **config: SAC (horizon, gamma, r, beta, max_duration, backtracks, omega,
 ///         nominal = "zero" | "hover" | "operator" | "stabilize"), cost (w_theta, w_vx, w_vy,
 ///         w_omega, barrier_weight, order, obstacle_scale, ground_scale,
@@ -151,13 +252,16 @@ pub fn fill_context<'py>(d: &Bound<'py, PyAny>, ctx: &mut SafetyContext) -> PyRe
 ///         unsafe predicate (obstacle_distance, obstacle_clearance,
 ///         ground_distance, edge_distance, tilt, edge_tilt: number or None;
 ///         edge_tilt_distance in m; lookahead,
-///         obstacle_lookahead in s) and on_disagree = "zero" |
+///         obstacle_lookahead in s or None for off; recover: s of the
+///         applied action before the backup, or None; recover_horizon in s,
+///         recover_margin in m) and on_disagree = "zero" |
 ///         "autonomy" | "project". Defaults in docs/control.md.
 #[pyclass(name = "SafetyController", module = "sasc._sasc")]
 pub struct PySafetyController {
     inner: SharedController,
     ctx: SafetyContext,
     model: PyKoopmanModel,
+    preset: String,
 }
 
 impl PySafetyController {
@@ -170,88 +274,15 @@ impl PySafetyController {
 #[pymethods]
 impl PySafetyController {
     #[new]
-    #[pyo3(signature = (model, **config))]
-    fn new(model: PyRef<'_, PyKoopmanModel>, config: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    #[pyo3(signature = (model, preset = None, **config))]
+    fn new(
+        model: PyRef<'_, PyKoopmanModel>,
+        preset: Option<&str>,
+        config: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
         let model: PyKoopmanModel = (*model).clone();
-        let mut sac = SacConfig::default();
-        let mut cost = SafetyCost::default();
-        let mut pred = UnsafePredicate::default();
-        let mut alloc = Allocator::default();
-        if let Some(cfg) = config {
-            for (k, v) in cfg.iter() {
-                let k: String = k.extract()?;
-                let num = |v: &Bound<'_, PyAny>| -> PyResult<f64> {
-                    v.extract::<f64>()
-                        .map_err(|_| bad(&k, "a number", v.to_string()))
-                };
-                match k.as_str() {
-                    "horizon" => sac.horizon = num(&v)?,
-                    "gamma" => sac.gamma = num(&v)?,
-                    "r" => {
-                        let r: Vec<f64> = v
-                            .extract()
-                            .map_err(|_| bad("r", "two numbers", v.to_string()))?;
-                        if r.len() != 2 {
-                            return Err(bad("r", "two numbers", format!("{} values", r.len())));
-                        }
-                        sac.r = [r[0], r[1]];
-                    }
-                    "beta" => sac.beta = num(&v)?,
-                    "max_duration" => sac.max_duration = num(&v)?,
-                    "backtracks" => {
-                        sac.backtracks = v
-                            .extract()
-                            .map_err(|_| bad("backtracks", "an integer >= 0", v.to_string()))?
-                    }
-                    "omega" => sac.omega = num(&v)?,
-                    "search_window" => sac.search_window = num(&v)?,
-                    "nominal" => sac.nominal = Nominal::parse(&v.extract::<String>()?).py()?,
-                    "w_theta" => cost.w_theta = num(&v)?,
-                    "w_vx" => cost.w_vx = num(&v)?,
-                    "w_vy" => cost.w_vy = num(&v)?,
-                    "w_omega" => cost.w_omega = num(&v)?,
-                    "barrier_weight" => cost.barrier_weight = num(&v)?,
-                    "order" => {
-                        cost.order = v
-                            .extract()
-                            .map_err(|_| bad("order", "an integer", v.to_string()))?
-                    }
-                    "obstacle_scale" => cost.obstacle_scale = num(&v)?,
-                    "obstacle_speed_scale" => cost.obstacle_speed_scale = num(&v)?,
-                    "ground_scale" => cost.ground_scale = num(&v)?,
-                    "ground_speed_scale" => cost.ground_speed_scale = num(&v)?,
-                    "edge_scale" => cost.edge_scale = num(&v)?,
-                    "body_radius" => cost.body_radius = num(&v)?,
-                    "ground_margin" => cost.ground_margin = num(&v)?,
-                    "min_clearance" => cost.min_clearance = num(&v)?,
-                    "hull" => {
-                        cost.hull = v
-                            .extract()
-                            .map_err(|_| bad("hull", "a bool", v.to_string()))?
-                    }
-                    "obstacle_clearance" => pred.obstacle_clearance = opt_f64(&v, &k)?,
-                    "obstacle_lookahead" => pred.obstacle_lookahead = num(&v)?,
-                    "obstacle_distance" => pred.obstacle_distance = opt_f64(&v, &k)?,
-                    "ground_distance" => pred.ground_distance = opt_f64(&v, &k)?,
-                    "edge_distance" => pred.edge_distance = opt_f64(&v, &k)?,
-                    "tilt" => pred.tilt = opt_f64(&v, &k)?,
-                    "edge_tilt" => pred.edge_tilt = opt_f64(&v, &k)?,
-                    "edge_tilt_distance" => pred.edge_tilt_distance = num(&v)?,
-                    "lookahead" => pred.lookahead = num(&v)?,
-                    "on_disagree" => {
-                        alloc.on_disagree = OnDisagree::parse(&v.extract::<String>()?).py()?
-                    }
-                    other => {
-                        return Err(bad(
-                            other,
-                            &format!("one of {}", KEYS.join(", ")),
-                            "an unknown option".into(),
-                        ));
-                    }
-                }
-            }
-        }
-        let inner = SharedController::new(model.inner.clone(), cost, sac, pred, alloc).py()?;
+        let preset = preset.unwrap_or(PRESETS[0]);
+        let inner = build(&model, preset, config)?;
         Ok(PySafetyController {
             inner,
             ctx: SafetyContext {
@@ -260,7 +291,44 @@ impl PySafetyController {
                 obstacles: Vec::with_capacity(16),
             },
             model,
+            preset: preset.to_owned(),
         })
+    }
+
+    /// Names accepted by ``preset`` ("default", "paper").
+    #[staticmethod]
+    fn presets() -> Vec<&'static str> {
+        PRESETS.to_vec()
+    }
+
+    /// The preset the options were laid over.
+    #[getter]
+    fn preset(&self) -> &str {
+        &self.preset
+    }
+
+    /// Pickling: the model and every option (``config``), rebuilt by
+    /// ``__setstate__``.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (PyKoopmanModel,), Bound<'py, PyDict>)> {
+        let me = slf.borrow();
+        let state = me.config(slf.py())?;
+        state.set_item("preset", &me.preset)?;
+        Ok((slf.get_type().into_any(), (me.model.clone(),), state))
+    }
+
+    /// Rebuilds the controller from ``__reduce__``'s state (preset and options).
+    fn __setstate__(&mut self, state: &Bound<'_, PyDict>) -> PyResult<()> {
+        let config = state.copy()?;
+        let preset: String = match config.get_item("preset")? {
+            Some(p) => p.extract()?,
+            None => PRESETS[0].to_owned(),
+        };
+        config.del_item("preset").ok();
+        self.inner = build(&self.model, &preset, Some(&config))?;
+        self.preset = preset;
+        Ok(())
     }
 
     /// The model this controller plans on.
@@ -304,15 +372,20 @@ impl PySafetyController {
         }
         d.set_item("order", c.order)?;
         d.set_item("hull", c.hull)?;
+        // A look-ahead of 0 is off: reported as None, the value that says so.
+        let off = |v: f64| (v > 0.0).then_some(v);
         d.set_item("obstacle_clearance", p.obstacle_clearance)?;
-        d.set_item("obstacle_lookahead", p.obstacle_lookahead)?;
+        d.set_item("obstacle_lookahead", off(p.obstacle_lookahead))?;
         d.set_item("obstacle_distance", p.obstacle_distance)?;
         d.set_item("ground_distance", p.ground_distance)?;
         d.set_item("edge_distance", p.edge_distance)?;
         d.set_item("tilt", p.tilt)?;
         d.set_item("edge_tilt", p.edge_tilt)?;
         d.set_item("edge_tilt_distance", p.edge_tilt_distance)?;
-        d.set_item("lookahead", p.lookahead)?;
+        d.set_item("lookahead", off(p.lookahead))?;
+        d.set_item("recover", p.recover)?;
+        d.set_item("recover_horizon", p.recover_horizon)?;
+        d.set_item("recover_margin", p.recover_margin)?;
         d.set_item("on_disagree", self.inner.allocator().on_disagree.as_str())?;
         Ok(d)
     }

@@ -133,6 +133,8 @@ pub struct LanderCore {
     name: Py<PyString>,
     /// Per-step recorder of the study's fused loop (`step_record`).
     rec: Recorder,
+    /// The constructor's `config_json` (its pickled form, with the layout).
+    config_json: Option<String>,
 }
 
 impl LanderCore {
@@ -206,7 +208,18 @@ impl LanderCore {
             env,
             name,
             rec: Recorder::new(),
+            config_json: config_json.map(str::to_owned),
         })
+    }
+
+    /// Pickling (and ``copy.deepcopy``) through the constructor's arguments:
+    /// the copy is a fresh core (reset it; equal seeds give equal episodes).
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (String, Option<String>))> {
+        let me = slf.borrow();
+        let args = (me.env.layout().to_json(), me.config_json.clone());
+        Ok((slf.get_type().into_any(), args))
     }
 
     /// gym_reset(seed: int, initial_state: ndarray (6,) | None = None)
@@ -495,6 +508,8 @@ pub struct BatchLander {
     batch: BatchEnv,
     out: BatchStep,
     n: usize,
+    /// The constructor's arguments (its pickled form).
+    args: (String, usize, u64, Option<String>, u64),
 }
 
 #[pymethods]
@@ -515,7 +530,23 @@ impl BatchLander {
             batch,
             out: BatchStep::new(n),
             n,
+            args: (
+                layout_json.to_owned(),
+                n,
+                seed,
+                config_json.map(str::to_owned),
+                max_steps,
+            ),
         })
+    }
+
+    /// Pickling (and ``copy.deepcopy``) through the constructor's arguments:
+    /// the copy starts as a new batch (same seeds, same episodes).
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, (String, usize, u64, Option<String>, u64))> {
+        Ok((slf.get_type().into_any(), slf.borrow().args.clone()))
     }
 
     /// Number of envs.

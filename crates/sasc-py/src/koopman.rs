@@ -421,6 +421,13 @@ impl PyKoopmanModel {
         })
     }
 
+    /// Pickling (and ``copy.deepcopy``) through the JSON text: floats
+    /// round-trip bit-exactly.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let from_json = slf.get_type().getattr("from_json")?;
+        Ok((from_json, (slf.get().inner.to_json(),)))
+    }
+
     /// Writes the model to ``path`` as JSON (atomically).
     fn save(&self, path: std::path::PathBuf) -> PyResult<()> {
         let tmp = path.with_extension("json.tmp");

@@ -19,6 +19,8 @@ use crate::error::IntoPyResult;
 #[pyclass(module = "sasc._sasc", frozen)]
 pub struct MlpPolicy {
     inner: Mlp,
+    /// The export it was parsed from (its pickled form).
+    json: String,
 }
 
 /// One state as `[f64; 6]`, from a float64 array or any sequence of numbers.
@@ -78,7 +80,14 @@ impl MlpPolicy {
     fn from_json(text: &str) -> PyResult<Self> {
         Ok(MlpPolicy {
             inner: Mlp::from_json(text).py()?,
+            json: text.to_owned(),
         })
+    }
+
+    /// Pickling (and ``copy.deepcopy``) through the export's JSON text.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let from_json = slf.get_type().getattr("from_json")?;
+        Ok((from_json, (slf.get().json.clone(),)))
     }
 
     /// Loads a `sasc-mlp` JSON export from a file.

@@ -37,8 +37,11 @@ class SharedControl(gym.Wrapper, gym.utils.RecordConstructorArgs):
         model: the Koopman model; default: :func:`default_model` for the env.
         state_adapter: ``(obs, info, env) -> (state (6,), context dict)``;
             default: the built-in adapter for the env.
+        preset: ``"default"`` or ``"paper"`` (the paper's method, docs/control.md);
+            given, the preset is the whole configuration (the env's own
+            defaults are not laid over it), ``**config`` still is.
         **config: SafetyController options (docs/control.md), over the env's own
-            defaults (``sasc.control.adapters.default_config_for``).
+            defaults (``sasc.control.adapters.default_config_for``) or the preset.
 
     Example:
         >>> import gymnasium as gym
@@ -58,10 +61,11 @@ class SharedControl(gym.Wrapper, gym.utils.RecordConstructorArgs):
         env: gym.Env,
         model: KoopmanModel | None = None,
         state_adapter: StateAdapter | None = None,
+        preset: str | None = None,
         **config: Any,
     ) -> None:
         gym.utils.RecordConstructorArgs.__init__(
-            self, model=model, state_adapter=state_adapter, **config
+            self, model=model, state_adapter=state_adapter, preset=preset, **config
         )
         gym.Wrapper.__init__(self, env)
         space = env.action_space
@@ -75,7 +79,10 @@ class SharedControl(gym.Wrapper, gym.utils.RecordConstructorArgs):
             )
         self.adapter = state_adapter or adapter_for(env)
         self.model = model if model is not None else _model_for(env)
-        self.controller = SafetyController(self.model, **{**default_config_for(env), **config})
+        if preset is None:
+            self.controller = SafetyController(self.model, **{**default_config_for(env), **config})
+        else:
+            self.controller = SafetyController(self.model, preset=preset, **config)
         self._obs: Any = None
         self._info: dict = {}
 

@@ -292,7 +292,8 @@ def rollout(
         policy: ``act(state) -> (2,)`` (Rust ``MlpPolicy`` or ``ILPolicy``).
         shared: pass the policy's command through the shared-control allocator.
         seed: reset seed (a Gymnasium reset seed, as the study's trial seeds).
-        options: the run's trial options (``env_kwargs``, ``shared_kwargs``, ``max_time_s``).
+        options: the run's trial options (``env_kwargs``, ``preset``, ``shared_kwargs``,
+            ``max_time_s``).
         max_time_s: time limit; default the run's, else the study default.
         backend: ``"core"`` (default) flies the Rust lander core with the Rust
             ``SafetyController``, the loop the study's trials are flown with
@@ -308,7 +309,7 @@ def rollout(
     limit = float(max_time_s or options.get("max_time_s") or trial.DEFAULT_MAX_TIME_S)
     if backend == "core":
         controller = (
-            trial.trial_controller(env_key, options.get("shared_kwargs")) if shared else None
+            trial.trial_controller(env_key, trial.shared_options(options)) if shared else None
         )
         outcome, traj = trial.fly_layout(
             trial.trial_core(env_key), _CorePilot(policy), int(seed), limit, controller

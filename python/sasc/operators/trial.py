@@ -89,8 +89,18 @@ def make_env(env_key: str, paradigm: str, config: Mapping[str, Any] | None = Non
     if paradigm == "shared":
         from sasc.control import SharedControl
 
-        env = SharedControl(env, **dict(config.get("shared_kwargs", {})))
+        env = SharedControl(env, **shared_options(config))
     return env
+
+
+def shared_options(config: Mapping[str, Any] | None) -> dict[str, Any]:
+    """``SafetyController`` options of a study config: its ``shared_kwargs`` over its
+    ``preset`` (``--option preset=paper``), if any."""
+    config = config or {}
+    opts = dict(config.get("shared_kwargs") or {})
+    if config.get("preset") is not None:
+        opts.setdefault("preset", config["preset"])
+    return opts
 
 
 def participant_params(participant: int, config: Mapping[str, Any] | None) -> OperatorParams:
@@ -432,7 +442,7 @@ def run_trial(
         operator_state: The participant's state from its previous trial (None: naive).
         config: Study config; its ``options`` (or top level) may set the participant
             traits (see :func:`participant_params`; ``population_seed`` defaults to the
-            study ``seed``), ``max_time_s`` and ``shared_kwargs``.
+            study ``seed``), ``max_time_s``, ``preset`` and ``shared_kwargs``.
 
     Returns:
         ``(record, trajectory, new_operator_state)``; the record has exactly
@@ -458,7 +468,7 @@ def run_trial(
     operator = SimulatedOperator(params, skill)
     controller = None
     if paradigm == "shared":
-        controller = trial_controller(env_key, config.get("shared_kwargs"))
+        controller = trial_controller(env_key, shared_options(config))
     outcome, traj = fly_layout(trial_core(env_key), operator, seed, max_time, controller)
     clearance = traj.pop("clearance")
     record = trial_metrics(traj, outcome or "timeout", clearance=clearance)
@@ -477,6 +487,7 @@ __all__ = [
     "make_env",
     "participant_params",
     "run_trial",
+    "shared_options",
     "trial_controller",
     "trial_core",
 ]
