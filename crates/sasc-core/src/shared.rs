@@ -39,7 +39,7 @@ impl ControllerConfig {
             "paper" => Ok(Self::paper()),
             _ => Err(SascError::arg(
                 "preset",
-                &format!("one of {}", PRESETS.join(", ")),
+                format!("one of {}", PRESETS.join(", ")),
                 format!("{name:?}"),
             )),
         }

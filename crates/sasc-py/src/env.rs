@@ -122,6 +122,11 @@ type RecordedTuple = (
     f64,
 );
 
+/// `LanderCore`'s constructor arguments: layout JSON, config JSON.
+type CoreArgs = (String, Option<String>);
+/// `BatchLander`'s: layout JSON, n, seed, config JSON, max_steps.
+type BatchArgs = (String, usize, u64, Option<String>, u64);
+
 /// LanderCore(layout_json: str, config_json: str | None = None)
 ///
 /// One lander episode in a layout (the Rust core of `sasc.envs.LanderEnv`).
@@ -214,9 +219,7 @@ impl LanderCore {
 
     /// Pickling (and ``copy.deepcopy``) through the constructor's arguments:
     /// the copy is a fresh core (reset it; equal seeds give equal episodes).
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, (String, Option<String>))> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, CoreArgs)> {
         let me = slf.borrow();
         let args = (me.env.layout().to_json(), me.config_json.clone());
         Ok((slf.get_type().into_any(), args))
@@ -509,7 +512,7 @@ pub struct BatchLander {
     out: BatchStep,
     n: usize,
     /// The constructor's arguments (its pickled form).
-    args: (String, usize, u64, Option<String>, u64),
+    args: BatchArgs,
 }
 
 #[pymethods]
@@ -542,10 +545,7 @@ impl BatchLander {
 
     /// Pickling (and ``copy.deepcopy``) through the constructor's arguments:
     /// the copy starts as a new batch (same seeds, same episodes).
-    #[allow(clippy::type_complexity)]
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyAny>, (String, usize, u64, Option<String>, u64))> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, BatchArgs)> {
         Ok((slf.get_type().into_any(), slf.borrow().args.clone()))
     }
 
