@@ -42,8 +42,11 @@ class SharedControl(gym.Wrapper[Any, np.ndarray, Any, Any], gym.utils.RecordCons
             NaN and ``mode`` -1 at reset, ``mode`` 0/1/2 after; no ``reason``),
             e.g. for ``minari.DataCollector(record_infos=True)``. Wrap an env
             with the default info.
+        preset: ``"default"`` or ``"paper"`` (the paper's method, docs/control.md);
+            given, the preset is the whole configuration (the env's own
+            defaults are not laid over it), ``**config`` still is.
         **config: SafetyController options (docs/control.md), over the env's own
-            defaults (``sasc.control.adapters.default_config_for``).
+            defaults (``sasc.control.adapters.default_config_for``) or the preset.
 
     Example:
         >>> import gymnasium as gym
@@ -64,10 +67,16 @@ class SharedControl(gym.Wrapper[Any, np.ndarray, Any, Any], gym.utils.RecordCons
         model: KoopmanModel | None = None,
         state_adapter: StateAdapter | None = None,
         numeric_info: bool = False,
+        preset: str | None = None,
         **config: Any,
     ) -> None:
         gym.utils.RecordConstructorArgs.__init__(
-            self, model=model, state_adapter=state_adapter, numeric_info=numeric_info, **config
+            self,
+            model=model,
+            state_adapter=state_adapter,
+            numeric_info=numeric_info,
+            preset=preset,
+            **config,
         )
         gym.Wrapper.__init__(self, env)
         space = env.action_space
@@ -81,7 +90,10 @@ class SharedControl(gym.Wrapper[Any, np.ndarray, Any, Any], gym.utils.RecordCons
             )
         self.adapter = state_adapter or adapter_for(env)
         self.model = model if model is not None else _model_for(env)
-        self.controller = SafetyController(self.model, **{**default_config_for(env), **config})
+        if preset is None:
+            self.controller = SafetyController(self.model, **{**default_config_for(env), **config})
+        else:
+            self.controller = SafetyController(self.model, preset=preset, **config)
         if not isinstance(numeric_info, bool):
             raise TypeError(f"numeric_info: expected a bool, got {numeric_info!r}")
         self.numeric_info = numeric_info
