@@ -17,6 +17,7 @@ __all__ = [
     "KoopmanModel",
     "LanderCore",
     "MlpPolicy",
+    "limits",
     "SafetyController",
     "preset_layout",
     "validate_layout",
