@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from sasc.human.devices import DEVICES, HANDS, default_axis_map_path, key_map_lines
+from sasc.study.runner import OPERATOR_KINDS, OPERATOR_SIMULATED
 
 #: Exit code of a session that stopped before the participant's last trial.
 EXIT_STOPPED = 3
@@ -56,8 +57,8 @@ def add_study_options(run: argparse.ArgumentParser) -> None:
     g = run.add_argument_group("human participants (--operator human)")
     g.add_argument(
         "--operator",
-        choices=("simulated", "human"),
-        default="simulated",
+        choices=OPERATOR_KINDS,
+        default=OPERATOR_SIMULATED,
         help="who flies: simulated participants (all of them) or one person",
     )
     g.add_argument("--participant", metavar="PNN", help="the person's id in the protocol, e.g. P03")

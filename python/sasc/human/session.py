@@ -37,8 +37,14 @@ from sasc.human.flight import (
 from sasc.human.screens import OUTCOME_TEXT, PARADIGM_NAMES
 from sasc.operators.human import ABORT_WINDOW
 from sasc.study.outcomes import ABORTED
-from sasc.study.protocol import ENVS, ParticipantPlan, TrialSpec, participant_key
-from sasc.study.runner import TrialFunctionError, protocol_from_config, study_config
+from sasc.study.protocol import ENVS, ParticipantPlan, TrialSpec, participant_label
+from sasc.study.runner import (
+    OPERATOR_HUMAN,
+    TrialFunctionError,
+    operator_kind,
+    protocol_from_config,
+    study_config,
+)
 from sasc.study.storage import (
     atomic_save_npz,
     atomic_write_json,
@@ -83,11 +89,6 @@ def parse_participant(text: str | int) -> int:
     return int(m.group(1))
 
 
-def participant_label(participant: int) -> str:
-    """The id shown on screens and stored: ``"P03"``."""
-    return participant_key(participant).upper()
-
-
 def human_study_config(
     n_participants: int = 20,
     trials_per_cell: int = 10,
@@ -115,7 +116,7 @@ def human_study_config(
     if training_trials < 0:
         raise InvalidArgumentError(f"training_trials must be >= 0, got {training_trials}")
     options = {
-        "operator": "human",
+        "operator": OPERATOR_HUMAN,
         "max_time_s": float(max_time_s),
         "mode_indicator": bool(mode_indicator),
         "training_trials": training_trials,
@@ -295,7 +296,7 @@ class _Session:
         clearance = traj.pop("clearance")
         record = trial_metrics(traj, result.outcome, clearance=clearance)
         self.save_events(events_path(self.run_dir, spec.trial_id), spec.trial_id, result, spec.seed)
-        state = {"operator": "human", "participant_id": self.pid}
+        state = {"operator": OPERATOR_HUMAN, "participant_id": self.pid}
         store_trial(self.run_dir, {**spec.to_dict(), **record}, traj, state)
         stop = self.result_screen(result, label)
         if result.outcome == ABORTED:
@@ -341,7 +342,7 @@ def load_human_config(run_dir: str | Path) -> dict:
         InvalidArgumentError: if ``run_dir`` holds a simulated study.
     """
     config = load_config(run_dir)
-    if config.get("options", {}).get("operator") != "human":
+    if operator_kind(config) != OPERATOR_HUMAN:
         raise InvalidArgumentError(
             f"{run_dir} holds a study of simulated participants; use another --out for people"
         )
@@ -361,7 +362,7 @@ def run_session(run_dir: str | Path, config: dict, participant: int, io: TrialIO
         A :class:`SessionResult`.
     """
     run_dir = Path(run_dir)
-    if config.get("options", {}).get("operator") != "human":
+    if operator_kind(config) != OPERATOR_HUMAN:
         raise InvalidArgumentError("config must come from human_study_config (operator 'human')")
     protocol = protocol_from_config(config)
     if not 0 <= participant < protocol.n_participants:

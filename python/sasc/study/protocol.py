@@ -58,6 +58,11 @@ def participant_key(participant: int) -> str:
     return f"p{participant:02d}"
 
 
+def participant_label(participant: int) -> str:
+    """The id a person is known by (screens, events files, reports): ``"P03"``."""
+    return participant_key(participant).upper()
+
+
 def trial_seed(study_seed: int, participant: int, env: str, paradigm: str, trial: int) -> int:
     """Seed of one trial, derived from the study seed and the trial identity only.
 
@@ -297,6 +302,7 @@ __all__ = [
     "build_protocol",
     "counterbalanced_orders",
     "participant_key",
+    "participant_label",
     "trial_id",
     "trial_seed",
     "validate_envs",

@@ -37,6 +37,13 @@ from sasc.study.storage import (
 
 #: Trial function of the real study (simulated operators flying the lander).
 DEFAULT_TRIAL_FN = "sasc.operators.trial:run_trial"
+#: Who flies a study, as ``config["options"]["operator"]`` says: people (human
+#: sessions) or simulated participants (every study without that option).
+OPERATOR_HUMAN, OPERATOR_SIMULATED = "human", "simulated"
+OPERATOR_KINDS: tuple[str, ...] = (OPERATOR_SIMULATED, OPERATOR_HUMAN)
+#: Whom an analysis selects (``sasc study report --operator``): one kind, or all of them.
+ALL_OPERATORS = "all"
+OPERATOR_CHOICES: tuple[str, ...] = (*OPERATOR_KINDS, ALL_OPERATORS)
 _CONFIG_VERSION = 1
 
 
@@ -93,6 +100,13 @@ def study_config(
         "trial_fn": trial_fn,
         "options": dict(options or {}),
     }
+
+
+def operator_kind(config: dict) -> str:
+    """:data:`OPERATOR_HUMAN` or :data:`OPERATOR_SIMULATED`: who flies the study of ``config``."""
+    options = config.get("options") or {}
+    human = isinstance(options, dict) and options.get("operator") == OPERATOR_HUMAN
+    return OPERATOR_HUMAN if human else OPERATOR_SIMULATED
 
 
 def protocol_from_config(config: dict) -> Protocol:
@@ -267,9 +281,15 @@ def _run_locked(out_dir, config, protocol, fn, executor, workers, address, progr
 
 
 __all__ = [
+    "ALL_OPERATORS",
     "DEFAULT_TRIAL_FN",
+    "OPERATOR_CHOICES",
+    "OPERATOR_HUMAN",
+    "OPERATOR_KINDS",
+    "OPERATOR_SIMULATED",
     "RunResult",
     "TrialFunctionError",
+    "operator_kind",
     "protocol_from_config",
     "resolve_trial_fn",
     "run_study",
