@@ -3,7 +3,8 @@
 ``sasc study run --out DIR`` runs (or resumes) the study and writes its report
 (``--with-il``: then trains and evaluates pi_il on its demonstrations first, so the
 report has the imitation section);
-``sasc study report DIR`` rebuilds the report from stored results.
+``sasc study report DIR [DIR ...]`` rebuilds the report from stored results (several
+run directories, e.g. people's sessions and a simulated run, are pooled).
 
 Other parts of sasc add subcommands through a ``register(subparsers)`` function in
 their own module, listed in :data:`PLUGINS` (e.g. ``sasc.imitation.cli`` adds
@@ -52,7 +53,9 @@ def _option(text: str):
 
 
 def _cmd_study_run(args) -> int:
-    if getattr(args, "operator", "simulated") == "human":  # one person's session
+    from sasc.study.runner import OPERATOR_HUMAN  # noqa: PLC0415 - lazy: fast --help
+
+    if getattr(args, "operator", None) == OPERATOR_HUMAN:  # one person's session
         from sasc.human.cli import run_human_study  # noqa: PLC0415
 
         return run_human_study(args)
@@ -128,7 +131,7 @@ def _cmd_study_report(args) -> int:
     from sasc.analysis.report import write_report  # noqa: PLC0415
 
     try:
-        print(f"report: {write_report(args.run_dir)}")
+        print(f"report: {write_report(args.run_dirs, out=args.out, operator=args.operator)}")
     except FileNotFoundError as e:
         print(f"sasc study report: {e}", file=sys.stderr)
         return 2
@@ -137,7 +140,11 @@ def _cmd_study_report(args) -> int:
 
 def _add_study(subparsers) -> None:
     from sasc.study.protocol import ENVS  # noqa: PLC0415
-    from sasc.study.runner import DEFAULT_TRIAL_FN  # noqa: PLC0415
+    from sasc.study.runner import (  # noqa: PLC0415
+        ALL_OPERATORS,
+        DEFAULT_TRIAL_FN,
+        OPERATOR_CHOICES,
+    )
 
     study = subparsers.add_parser("study", help="run and analyse the paper's user study")
     sub = study.add_subparsers(dest="study_command", metavar="{run,sweep,report}")
@@ -194,8 +201,23 @@ def _add_study(subparsers) -> None:
     sweep.add_argument("--option", type=_option, action="append", metavar="KEY=VALUE")
     sweep.add_argument("--no-progress", action="store_true", help="no progress bars")
     sweep.set_defaults(func=_cmd_study_sweep)
-    report = sub.add_parser("report", help="rebuild the report of a run directory")
-    report.add_argument("run_dir", help="run directory")
+    report = sub.add_parser(
+        "report",
+        help="the report of a run directory, or of several pooled",
+        description="Fig. 4 and Tables 1-2 beside the paper's. Several DIRs (e.g. each "
+        "person's session directory and a simulated run) are pooled: each kind of "
+        "participant is analysed with the same tests, side by side (docs/human-study.md).",
+    )
+    report.add_argument("run_dirs", nargs="+", metavar="DIR", help="run directories")
+    report.add_argument(
+        "--operator",
+        choices=OPERATOR_CHOICES,
+        default=ALL_OPERATORS,
+        help="whom to analyse: people, simulated participants or all (default)",
+    )
+    report.add_argument(
+        "--out", default=None, help="report directory (default DIR/report; needed for several)"
+    )
     report.set_defaults(func=_cmd_study_report)
 
 

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import itertools
 import json
+from collections.abc import Sequence
 from pathlib import Path
 
 import matplotlib
@@ -13,6 +15,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
 from sasc.analysis.stats import stars  # noqa: E402
+from sasc.study.outcomes import EXCLUDED_OUTCOMES  # noqa: E402
 from sasc.study.storage import iter_trajectories  # noqa: E402
 
 ENV_TITLES = {
@@ -44,7 +47,9 @@ def _bar_panel(ax, cell: dict, title: str) -> None:
         ax.text(i, 0.02, label, ha="center", va="bottom", fontsize=8, color="white")
 
 
-def success_bars(fig4_data: dict, envs: tuple[str, ...], path: str | Path) -> Path:
+def success_bars(
+    fig4_data: dict, envs: tuple[str, ...], path: str | Path, title: str | None = None
+) -> Path:
     """Fraction of successful trials per paradigm: all envs (left) and per env (right).
 
     Error bars are the standard error over participants' rates; stars mark the paired
@@ -54,6 +59,7 @@ def success_bars(fig4_data: dict, envs: tuple[str, ...], path: str | Path) -> Pa
         fig4_data: output of :func:`sasc.analysis.tables.fig4`.
         envs: environment keys in display order.
         path: PNG file to write.
+        title: optional figure title (which participants, when a report has several kinds).
 
     Returns:
         The path written.
@@ -64,6 +70,8 @@ def success_bars(fig4_data: dict, envs: tuple[str, ...], path: str | Path) -> Pa
     for ax, env in zip(axes[1:], envs, strict=True):
         _bar_panel(ax, fig4_data["per_env"][env], ENV_TITLES.get(env, env))
     axes[0].set_ylabel("Fraction of successful trials")
+    if title:
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=120)
@@ -83,15 +91,21 @@ def _finish_x(env: str):
     return float(value) if isinstance(value, (int, float)) else None
 
 
-def trajectory_plot(run_dir: str | Path, env: str, path: str | Path, max_per_paradigm: int = 10):
+def trajectory_plot(
+    run_dir: str | Path | Sequence[str | Path],
+    env: str,
+    path: str | Path,
+    max_per_paradigm: int = 10,
+):
     """Paths of user-only vs shared trials in one environment, with the obstacles.
 
     Successful trials are drawn (up to ``max_per_paradigm`` per paradigm, in protocol
-    order); a paradigm without successes shows its failed trials dashed instead. In
-    the moving-obstacle env a second panel shows obstacle and lander x over time.
+    order, the run directories one after the other); a paradigm without successes shows
+    its failed trials dashed instead. In the moving-obstacle env a second panel shows
+    obstacle and lander x over time.
 
     Args:
-        run_dir: the run directory.
+        run_dir: the run directory, or several (a pooled report's).
         env: environment key.
         path: PNG file to write.
         max_per_paradigm: trajectories per paradigm.
@@ -99,21 +113,21 @@ def trajectory_plot(run_dir: str | Path, env: str, path: str | Path, max_per_par
     Returns:
         The path written, or None if the env has no stored trials.
     """
+    dirs = [run_dir] if isinstance(run_dir, (str, Path)) else list(run_dir)
+
+    def analysed(row: dict) -> bool:  # an aborted flight is not a failed one
+        return row["outcome"] not in EXCLUDED_OUTCOMES
+
+    def trials(par: str, success: bool):
+        its = (iter_trajectories(d, analysed, env=env, paradigm=par, success=success) for d in dirs)
+        return list(_take(itertools.chain.from_iterable(its), max_per_paradigm))
+
     picked: dict[str, list] = {}
     failed_only: dict[str, bool] = {}
     for par in ("user", "shared"):
-        ok = list(
-            _take(iter_trajectories(run_dir, env=env, paradigm=par, success=True), max_per_paradigm)
-        )
+        ok = trials(par, True)
         failed_only[par] = not ok
-        if not ok:
-            ok = list(
-                _take(
-                    iter_trajectories(run_dir, env=env, paradigm=par, success=False),
-                    max_per_paradigm,
-                )
-            )
-        picked[par] = ok
+        picked[par] = ok or trials(par, False)
     if not any(picked.values()):
         return None
     moving = env == "moving"

@@ -7,6 +7,8 @@ renders them beside the paper's values.
 from __future__ import annotations
 
 from sasc.analysis.stats import mann_whitney, mean_sd, rates_by, wilcoxon_paired
+from sasc.study.outcomes import EXCLUDED_OUTCOMES
+from sasc.study.protocol import PARADIGMS
 
 #: Table 1 metrics (trials.csv columns) with their display names and units.
 TABLE1_METRICS: dict[str, str] = {
@@ -120,6 +122,57 @@ def mode_fractions(rows: list[dict], envs: tuple[str, ...]) -> dict:
     return out
 
 
+#: Paradigms each participant-level test needs of a participant: Fig. 4's Wilcoxon pairs
+#: shared with user-only rates, Table 2's Mann-Whitney compares user-only rates.
+TEST_NEEDS: dict[str, tuple[str, ...]] = {"wilcoxon": PARADIGMS, "mann_whitney": ("user",)}
+
+
+def _missing_reason(rows: list[dict], needs: tuple[str, ...]) -> str | None:
+    """Why a participant's stored rows of one scope cannot enter a test, or None."""
+    if not rows:
+        return "no trials stored in this scope yet"
+    why = []
+    for par in needs:
+        stored = [r for r in rows if r["paradigm"] == par]
+        if not stored:
+            why.append(f"no {par} trials stored yet")
+        elif all(r["outcome"] in EXCLUDED_OUTCOMES for r in stored):
+            outcomes = sorted({r["outcome"] for r in stored})
+            why.append(f"every {par} trial was {' / '.join(outcomes)}")
+    return "; ".join(why) or None
+
+
+def left_out_of_tests(rows: list[dict], envs: tuple[str, ...]) -> dict:
+    """Who each participant-level test leaves out, and why.
+
+    Every participant with stored rows is considered; one enters a test of a scope (all
+    environments, or one) when their analysed trials there cover :data:`TEST_NEEDS`
+    (the criterion :func:`fig4` and :func:`table2` apply).
+
+    Args:
+        rows: stored trial rows, *including* the excluded outcomes (aborted trials), so
+            that the reasons can say a paradigm's trials were all aborted.
+        envs: environment keys.
+
+    Returns:
+        ``{test: {scope ("all" or env): {participant: reason}}}`` for the tests of
+        :data:`TEST_NEEDS`; scopes without left-out participants are empty dicts.
+    """
+    participants = sorted({r["participant"] for r in rows})
+    out: dict = {}
+    for test, needs in TEST_NEEDS.items():
+        out[test] = {}
+        for scope in ("all", *envs):
+            sub = rows if scope == "all" else [r for r in rows if r["env"] == scope]
+            cell = {}
+            for p in participants:
+                reason = _missing_reason([r for r in sub if r["participant"] == p], needs)
+                if reason is not None:
+                    cell[p] = reason
+            out[test][scope] = cell
+    return out
+
+
 def outcome_counts(rows: list[dict]) -> dict:
     """Number of trials per (paradigm, outcome)."""
     out: dict = {}
@@ -129,4 +182,13 @@ def outcome_counts(rows: list[dict]) -> dict:
     return out
 
 
-__all__ = ["TABLE1_METRICS", "fig4", "mode_fractions", "outcome_counts", "table1", "table2"]
+__all__ = [
+    "TABLE1_METRICS",
+    "TEST_NEEDS",
+    "fig4",
+    "left_out_of_tests",
+    "mode_fractions",
+    "outcome_counts",
+    "table1",
+    "table2",
+]
