@@ -48,7 +48,11 @@ def test_cli_writes_a_dataset_that_minari_loads_with_the_recorded_steps(run_dir,
         assert np.isnan(ep.infos["u_h"][0]).all() and ep.infos["mode"][0] == -1
         np.testing.assert_array_equal(ep.infos["mode"][1:], traj["mode"])
         np.testing.assert_array_equal(ep.infos["u_h"][1:], traj["u_h"])
-    # The replayed rewards are the env's: the terminal reward of a crash or success.
+        # The file's own rewards and ends, not a replay's.
+        np.testing.assert_array_equal(ep.rewards, traj["rewards"])
+        np.testing.assert_array_equal(ep.terminations, traj["terminations"])
+        np.testing.assert_array_equal(ep.truncations, traj["truncations"])
+    # The stored rewards are the env's: the terminal reward of a crash or success.
     last = [ep.rewards[-1] for ep in ds.iterate_episodes()]
     for r, row in zip(last, rows, strict=True):
         if row["outcome"] == "success":
@@ -70,11 +74,38 @@ def test_a_minari_dataset_trains_a_policy(run_dir, datasets):
     assert losses[-1] < losses[0]
 
 
+def _old_format_run(run_dir, dest, tamper=False):
+    """``run_dir`` as written before trajectory files held rewards and episode ends."""
+    storage.init_run(dest, storage.load_config(run_dir))
+    for row, traj in storage.iter_trajectories(run_dir):
+        old = {k: v for k, v in traj.items() if k not in storage.STEP_KEYS}
+        if tamper:
+            old["u"][0] = -old["u"][0] + 0.5  # not what was flown
+        storage.store_trial(dest, row, old, None)
+    return dest
+
+
+def test_old_runs_without_stored_rewards_are_replayed_to_the_same_dataset(
+    run_dir, datasets, tmp_path
+):
+    old = _old_format_run(run_dir, tmp_path / "old")
+    new_ds = to_minari(run_dir, "sasc/passage-new-v0", paradigm=None)
+    old_ds = to_minari(old, "sasc/passage-old-v0", paradigm=None)
+    pairs = zip(new_ds.iterate_episodes(), old_ds.iterate_episodes(), strict=True)
+    for a, b in pairs:
+        np.testing.assert_array_equal(a.rewards, b.rewards)
+        np.testing.assert_array_equal(a.terminations, b.terminations)
+        np.testing.assert_array_equal(a.truncations, b.truncations)
+        np.testing.assert_array_equal(a.infos["outcome_code"][-1], b.infos["outcome_code"][-1])
+
+
 def test_tampered_trajectories_and_bad_arguments_are_refused(run_dir, datasets, tmp_path):
     with pytest.raises(ValueError, match="env"):
         to_minari(run_dir, "sasc/x-v0", env="open")
     row = storage.load_trials(run_dir)[0]
     traj = storage.load_trajectory(run_dir, row["trial_id"])
+    for key in storage.STEP_KEYS:  # an old file: the export replays it
+        del traj[key]
     traj["u"][0] = -traj["u"][0] + 0.5  # not what was flown
     bad = tmp_path / "bad"
     storage.init_run(bad, storage.load_config(run_dir))

@@ -13,6 +13,7 @@ from sasc.control import SharedControl  # noqa: E402
 from sasc.control.adapters import adapter_for, sasc_adapter  # noqa: E402
 from sasc.envs import LanderEnv  # noqa: E402
 from sasc.envs import pymunk_lander as pl  # noqa: E402
+from sasc.envs.reward import DEFAULT_WEIGHTS  # noqa: E402
 
 START = np.array([10.0, 10.0, 0.0, 0.0, 0.0, 0.0])
 #: Fixed action sequences of 1 s (50 steps).
@@ -81,7 +82,7 @@ def test_outcomes_and_seeding():
         legs_touched |= any(info["leg_contacts"]) and info["outcome"] is None
         if terminated:
             break
-    assert legs_touched and info["outcome"] == "crash_ground" and reward == pl.CRASH
+    assert legs_touched and info["outcome"] == "crash_ground" and reward == DEFAULT_WEIGHTS.crash
     # Straight into the passage's lower circle.
     twin = pl.PymunkLanderEnv("passage")
     twin.reset(seed=0, options={"initial_state": [15.0, 6.5, 0.0, 4.0, 0.0, 0.0]})

@@ -27,7 +27,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "to-minari",
         help="write a run's trials of one env as a Minari dataset",
         description="One episode per stored trial; actions = the applied u; rewards and "
-        "terminations replayed from the trial's seed (checked against the recorded states). "
+        "terminations as the trajectory files store them (files written before they were "
+        "stored: replayed from the trial's seed, checked against the recorded states). "
         "Datasets go under $MINARI_DATASETS_PATH (default ~/.minari/datasets).",
     )
     p.add_argument("run_dir", help="the study's run directory")

@@ -2,10 +2,12 @@
 
 One Minari episode per stored trial of one environment: observations are the
 recorded states (float32, as the env's observations), actions the applied
-``u``. Rewards and terminations are recomputed by replaying ``u`` from the
-trial's seed in the Rust core; the replay must reproduce every recorded state
-(else :class:`ReplayMismatchError`), so the rewards are the ones the flight
-earned. Infos (``T + 1`` rows: the reset's, then every step's), fixed-shape
+``u``, rewards, terminations and truncations the trajectory file's own
+``rewards``, ``terminations`` and ``truncations`` (the env's, stored by the
+study). Files written before those arrays existed are replayed instead: ``u``
+from the trial's seed in the Rust core, which must reproduce every recorded
+state (else :class:`ReplayMismatchError`), so the rewards are the ones the
+flight earned. Infos (``T + 1`` rows: the reset's, then every step's), fixed-shape
 and numeric as ``SharedControl(numeric_info=True)``'s:
 
 - ``u_h``, ``u_a``, ``u`` float64 (2,): NaN at reset;
@@ -26,6 +28,7 @@ import numpy as np
 
 from sasc import _sasc
 from sasc.envs import ENV_IDS, OUTCOMES
+from sasc.envs.reward import episode_ends
 from sasc.errors import InvalidArgumentError, SascError
 from sasc.study import storage
 
@@ -72,6 +75,24 @@ def _replay(row: dict, traj: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndar
     return rewards, codes, bool(codes[-1] != 0)
 
 
+_Steps = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+
+
+def _steps(row: dict, traj: dict[str, np.ndarray]) -> _Steps:
+    """Rewards (T,), outcome codes (T+1,), terminations and truncations (T,): the
+    file's own, else replayed (files written before the study stored them)."""
+    if storage.has_step_arrays(traj):
+        terminations = np.asarray(traj["terminations"], dtype=bool)
+        codes = np.zeros(len(terminations) + 1, dtype=np.int64)
+        if terminations[-1]:
+            codes[-1] = OUTCOMES.index(row["outcome"])
+        rewards = np.asarray(traj["rewards"], dtype=np.float64)
+        return rewards, codes, terminations, np.asarray(traj["truncations"], dtype=bool)
+    rewards, codes, terminated = _replay(row, traj)
+    ends = episode_ends(len(rewards), OUTCOMES[codes[-1]] if terminated else None)
+    return rewards, codes, ends["terminations"], ends["truncations"]
+
+
 def _infos(traj: dict[str, np.ndarray], codes: np.ndarray) -> dict[str, np.ndarray]:
     nan_row = np.full((1, 2), np.nan)
     infos = {key: np.concatenate([nan_row, traj[key]]) for key in ("u_h", "u_a", "u")}
@@ -91,16 +112,15 @@ def episode_buffers(
     for i, (row, traj) in enumerate(storage.iter_trajectories(run_dir, env=env, paradigm=paradigm)):
         if len(traj["u"]) == 0:
             continue
-        rewards, codes, terminated = _replay(row, traj)
-        n = len(rewards)
+        rewards, codes, terminations, truncations = _steps(row, traj)
         yield EpisodeBuffer(
             id=i,
             seed=int(row["seed"]),
             observations=traj["states"].astype(np.float32),
             actions=traj["u"].astype(np.float32),
-            rewards=list(rewards),
-            terminations=[False] * (n - 1) + [terminated],
-            truncations=[False] * (n - 1) + [not terminated],
+            rewards=rewards.tolist(),
+            terminations=terminations.tolist(),
+            truncations=truncations.tolist(),
             infos=_infos(traj, codes),
         )
 
@@ -129,7 +149,8 @@ def to_minari(
 
     Raises:
         InvalidArgumentError: no such env in the run, or no trials selected.
-        ReplayMismatchError: a trajectory does not replay from its seed.
+        ReplayMismatchError: a trajectory file without stored rewards (written
+            before they were) does not replay from its seed.
     """
     minari = _minari()
     run_dir = Path(run_dir)

@@ -24,6 +24,7 @@ import pymunk
 from gymnasium import spaces
 
 from sasc.envs.layout import Layout, resolve_layout
+from sasc.envs.reward import DEFAULT_WEIGHTS, shaping, step_reward
 from sasc.operators.base import engine_power
 
 FPS = 50
@@ -45,8 +46,6 @@ LEG_REFERENCE_ANGLE = 0.05
 HULL_FRICTION, LEG_FRICTION = 0.1, math.sqrt(0.2 * 0.1)
 #: Distance (m) within which a part touches the ground (as sasc-core).
 TOUCH_TOLERANCE = 0.01
-#: The reward of sasc-core's env (RewardConfig defaults).
-PROGRESS, TILT, MAIN_FUEL, SIDE_FUEL, SUCCESS, CRASH = 100.0, 10.0, 0.3, 0.03, 100.0, -100.0
 _HULL = np.array(LANDER_POLY, dtype=float) / SCALE
 _HULL_POINTS = [(float(x), float(y)) for x, y in _HULL]
 _LEG_POINTS = [
@@ -278,8 +277,7 @@ class PymunkLanderEnv(gym.Env):
         return self._state.astype(np.float32), self._info()
 
     def _shaping(self, s: np.ndarray) -> float:
-        span = self.finish_x - self.layout.bounds[0]
-        return -PROGRESS * (self.finish_x - s[0]) / span - TILT * abs(s[2])
+        return float(shaping(s[0], s[2], self.finish_x, self.layout.bounds[0], DEFAULT_WEIGHTS))
 
     def _spawn_if_due(self) -> None:
         sp = self.layout.spawner
@@ -343,12 +341,9 @@ class PymunkLanderEnv(gym.Env):
         self._state = self.lander.state()
         self._advance_obstacles()
         outcome = self._detect()
-        shaping = self._shaping(self._state)
-        reward = shaping - self._prev_shaping - MAIN_FUEL * self._engine[0]
-        reward -= SIDE_FUEL * abs(self._engine[1])
-        self._prev_shaping = shaping
-        if outcome is not None:
-            reward = SUCCESS if outcome == "success" else CRASH
+        pot = self._shaping(self._state)
+        reward = step_reward(pot, self._prev_shaping, self._engine, outcome, DEFAULT_WEIGHTS)
+        self._prev_shaping = pot
         self._done = outcome
         return (
             self._state.astype(np.float32),

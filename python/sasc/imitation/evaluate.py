@@ -73,8 +73,9 @@ class Episode:
         env: environment key; policy: ``"pi_il"`` or ``"pi_il_sc"``; seed: reset seed.
         outcome: the env's outcome, ``"timeout"`` when the time ran out.
         traj: the trajectory arrays (``t, states, u_h, u_a, u, mode, obstacles,
-            clearance``) as :func:`sasc.operators.trial.fly` records them; under
-            pi_il-sc ``u_h`` holds ``u_il``.
+            rewards, terminations, truncations, clearance``) as
+            :func:`sasc.operators.trial.fly` records them; under pi_il-sc ``u_h``
+            holds ``u_il``.
     """
 
     env: str
@@ -403,7 +404,9 @@ def evaluate_run(
 
     Writes ``run_dir/il/summary.json`` (``{"per_env": {env: {"pi_il": {...},
     "pi_il_sc": {...}}}, "settings": {...}, "policies": {...}, "notes": ...}``),
-    ``run_dir/il/episodes-<env>.npz`` (the reproduced paths) and, with
+    ``run_dir/il/episodes-<env>.npz`` (per episode ``<i>_<policy>_states``,
+    ``_mode``, ``_rewards``, ``_terminations``, ``_truncations``; then
+    ``outcomes``, ``policies``, ``seeds``) and, with
     ``figures``, ``run_dir/il/<env>.png``.
 
     Args:
@@ -555,10 +558,14 @@ def _json_default(v):
 
 
 def _save_episodes(path: Path, eps: list[Episode]) -> None:
+    from sasc.study.storage import STEP_KEYS
+
     arrays: dict[str, np.ndarray] = {}
     for i, e in enumerate(eps):
         arrays[f"{i:03d}_{e.policy}_states"] = e.traj["states"]
         arrays[f"{i:03d}_{e.policy}_mode"] = e.traj["mode"]
+        for key in STEP_KEYS:  # the env's rewards and episode ends, as the study stores them
+            arrays[f"{i:03d}_{e.policy}_{key}"] = e.traj[key]
     arrays["outcomes"] = np.array([e.outcome for e in eps])
     arrays["policies"] = np.array([e.policy for e in eps])
     arrays["seeds"] = np.array([e.seed for e in eps])

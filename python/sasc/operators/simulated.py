@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import random
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
@@ -179,7 +180,7 @@ class SimulatedOperator:
         self._delay_steps = max(0, int(round(params.delay_s / DT)))
         self._route: Route | None = None
         self._rng = random.Random(params.seed)
-        self._buf: deque[list[float]] = deque(maxlen=self._delay_steps + 1)
+        self._buf: deque[Sequence[float]] = deque(maxlen=self._delay_steps + 1)
         self._tick = params.tick_steps
         self._period = params.tick_steps * DT
         self._tilt_max = math.radians(params.max_tilt_deg)
@@ -247,7 +248,7 @@ class SimulatedOperator:
         t = float(info.get("time", self._step * DT))
         return np.array(self.command(s, info.get("obstacles"), t))
 
-    def command(self, s: list[float], obstacles: Any, t: float) -> tuple[float, float]:
+    def command(self, s: Sequence[float], obstacles: Any, t: float) -> tuple[float, float]:
         """The fast form of :meth:`act` (the study loop calls this every step).
 
         Args:
@@ -299,7 +300,7 @@ class SimulatedOperator:
         self.skill = SkillState.from_dict(state)
 
     # ---------------------------------------------------------------- pilot
-    def _decide(self, s: list[float], obstacles: Any, t: float) -> tuple[float, float]:
+    def _decide(self, s: Sequence[float], obstacles: Any, t: float) -> tuple[float, float]:
         # The hot path of the study (once per control tick): locals instead of
         # attribute lookups and conditionals instead of min/max calls, with every
         # floating-point operation as in the plain cascade (bit-identical results;

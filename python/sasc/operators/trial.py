@@ -22,13 +22,14 @@ a user-only trial is the same flight through either loop.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
-from typing import Any
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.utils import seeding
 
+from sasc.envs.reward import DEFAULT_WEIGHTS, RewardWeights, episode_ends, trajectory_rewards
 from sasc.errors import InvalidArgumentError
 from sasc.operators.base import DT, Operator, Transition, visible_info
 from sasc.operators.population import PopulationConfig, make_participant
@@ -139,13 +140,14 @@ class _Recorder:
         self.u_a = np.full((max_steps, 2), np.nan)
         self.u = np.empty((max_steps, 2))
         self.mode = np.zeros(max_steps, dtype=np.int8)
+        self.rewards = np.empty(max_steps)
         self.clear = np.empty(max_steps + 1)
         self.obstacles = [obstacles0]
         self.states[0] = state0
         self.t[0] = 0.0
         self.clear[0] = clear0
 
-    def finish(self, n: int) -> dict[str, np.ndarray]:
+    def finish(self, n: int, outcome: str | None) -> dict[str, np.ndarray]:
         kmax = max(o.shape[0] for o in self.obstacles[: n + 1])
         obs = np.full((n + 1, kmax, 5), np.nan)
         if kmax:
@@ -160,8 +162,36 @@ class _Recorder:
             "u": self.u[:n].copy(),
             "mode": self.mode[:n].copy(),
             "obstacles": obs,
+            "rewards": self.rewards[:n].copy(),
+            **episode_ends(n, outcome),
             "clearance": self.clear[: n + 1].copy(),
         }
+
+
+class _Learner(Protocol):
+    # SkillState.learn_raw(s0, main, side, s1, dt, airborne)
+    @property
+    def learn_raw(
+        self,
+    ) -> Callable[[Sequence[float], float, float, Sequence[float], float, bool], None]: ...
+
+
+class CorePilot(Protocol):
+    """Who flies :func:`fly_layout`: a :class:`SimulatedOperator`, or pi_il
+    (``sasc.imitation.evaluate``). The loop calls ``command`` every step, reads the
+    scene only when ``next_decides()``, and feeds each transition to
+    ``skill.learn_raw``."""
+
+    @property
+    def skill(self) -> _Learner: ...
+
+    def reset(self, episode_info: dict[str, Any]) -> None: ...
+
+    def command(self, s: Sequence[float], obstacles: Any, t: float) -> tuple[float, float]: ...
+
+    def next_decides(self) -> bool: ...
+
+    def end_trial(self, outcome: str | None) -> None: ...
 
 
 def _scene_info(core: Any, layout: Mapping[str, Any], obstacles: np.ndarray) -> dict[str, Any]:
@@ -184,10 +214,11 @@ def _scene_info(core: Any, layout: Mapping[str, Any], obstacles: np.ndarray) -> 
 
 def fly_layout(
     core: Any,
-    operator: SimulatedOperator,
+    operator: CorePilot,
     seed: int,
     max_time_s: float,
     controller: Any | None = None,
+    reward_weights: RewardWeights = DEFAULT_WEIGHTS,
 ) -> tuple[str | None, dict[str, np.ndarray]]:
     """Fly one episode on a Rust lander core, optionally under shared control.
 
@@ -203,11 +234,14 @@ def fly_layout(
         controller: A ``sasc._sasc.SafetyController`` for the shared paradigm, None
             for user-only. Each step it decides on the state and scene before the
             step, exactly as ``sasc.control.SharedControl`` does.
+        reward_weights: The reward weights ``core`` was built with (its env config's
+            ``reward`` section; the core does not report them). Default: the env's.
 
     Returns:
         ``(outcome, trajectory)``: outcome is None when the time ran out; trajectory
-        holds ``t, states, u_h, u_a, u, mode, obstacles`` plus ``clearance`` (T+1,),
-        the env's per-step hull-to-obstacle clearance (inf without obstacles).
+        holds ``t, states, u_h, u_a, u, mode, obstacles, rewards, terminations,
+        truncations`` plus ``clearance`` (T+1,), the env's per-step hull-to-obstacle
+        clearance (inf without obstacles).
     """
     import json
 
@@ -230,12 +264,21 @@ def fly_layout(
         if outcome is not None:
             break
     operator.end_trial(outcome)
-    return outcome, core.record_finish()
+    traj = core.record_finish()
+    # step_record does not hand back the env's rewards: the same rule, in Python,
+    # from the recorded states (bit-identical; fly_layout_reference records the core's).
+    clearance = traj.pop("clearance")
+    traj["rewards"] = trajectory_rewards(
+        traj["states"], traj["u"], outcome, core.layout_json, reward_weights
+    )
+    traj.update(episode_ends(len(traj["u"]), outcome))
+    traj["clearance"] = clearance
+    return outcome, traj
 
 
 def fly_layout_reference(
     core: Any,
-    operator: SimulatedOperator,
+    operator: CorePilot,
     seed: int,
     max_time_s: float,
     controller: Any | None = None,
@@ -267,7 +310,7 @@ def fly_layout_reference(
     obstacles = core.obstacles()
     operator.reset(_scene_info(core, layout, obstacles))
     rec = _Recorder(max_steps, st, obstacles, core.clearance)
-    states, ts, u_h, u_a, u, mode, clear = (
+    states, ts, u_h, u_a, u, mode, clear, rewards = (
         rec.states,
         rec.t,
         rec.u_h,
@@ -275,9 +318,10 @@ def fly_layout_reference(
         rec.u,
         rec.mode,
         rec.clear,
+        rec.rewards,
     )
     obs_log = rec.obstacles
-    ctx = None
+    ctx: dict[str, Any] = {}
     if controller is not None:
         ctx = {
             "ground_y": float(layout["ground_y"]),
@@ -286,7 +330,7 @@ def fly_layout_reference(
         }
     command, learn, step = operator.command, operator.skill.learn_raw, core.step
     act = np.empty(2)
-    s = st.tolist()
+    s: list[float] = st.tolist()
     t = 0.0
     outcome = None
     n = 0
@@ -306,7 +350,7 @@ def fly_layout_reference(
             u[k] = act
             u_a[k] = d["u_a"]
             mode[k] = MODE_CODES[d["mode"]]
-        st, _, outcome, _, t, legs, c, obstacles, _ = step(act)
+        st, rewards[k], outcome, _, t, legs, c, obstacles, _ = step(act)
         states[k + 1] = st
         ts[k + 1] = t
         clear[k + 1] = c
@@ -318,7 +362,7 @@ def fly_layout_reference(
         if outcome is not None:
             break
     operator.end_trial(outcome)
-    return outcome, rec.finish(n)
+    return outcome, rec.finish(n, outcome)
 
 
 def fly(
@@ -354,7 +398,8 @@ def fly(
     n = 0
     for k in range(max_steps):
         a = operator.act(obs, visible_info(info))
-        obs, _, terminated, truncated, info = env.step(a)
+        obs, reward, terminated, truncated, info = env.step(a)
+        rec.rewards[k] = float(reward)
         rec.u_h[k] = a
         applied = info.get("u")
         if applied is not None:
@@ -381,7 +426,7 @@ def fly(
             outcome = info.get("outcome")
             break
     operator.end_trial(outcome)
-    return outcome, rec.finish(n)
+    return outcome, rec.finish(n, outcome)
 
 
 def _options(config: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -476,6 +521,7 @@ def run_trial(
 
 
 __all__ = [
+    "CorePilot",
     "DEFAULT_MAX_TIME_S",
     "ENV_IDS",
     "MODE_CODES",

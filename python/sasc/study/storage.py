@@ -5,6 +5,7 @@ Layout of one run directory::
     config.json                  the study configuration (protocol + trial function)
     trials.csv                   one row per finished trial, columns TRIAL_COLUMNS
     trajectories/<trial_id>.npz  t, states, u_h, u_a, u, mode, obstacles
+                                 (+ rewards, terminations, truncations)
     operators/<pNN>.json         operator learning state after its last stored trial
 
 Crash safety: every file is written to a temp file in the same directory and moved
@@ -76,6 +77,14 @@ _FLOAT_COLUMNS = frozenset(TRIAL_COLUMNS) - _INT_COLUMNS - _STR_COLUMNS
 
 #: Arrays of a trajectory file.
 TRAJECTORY_KEYS: tuple[str, ...] = ("t", "states", "u_h", "u_a", "u", "mode", "obstacles")
+#: Per-step arrays (T,) that trajectory files written since they were added hold, with
+#: their dtypes: the env's reward, and whether the step ended the episode with an
+#: outcome (terminated) or by the time limit (truncated). Older files lack them.
+STEP_KEYS: dict[str, type] = {
+    "rewards": np.float64,
+    "terminations": np.bool_,
+    "truncations": np.bool_,
+}
 #: Codes of the ``mode`` array (same as the Rust ``Mode``).
 MODE_ACCEPTED, MODE_BLOCKED, MODE_REPLACED = 0, 1, 2
 
@@ -563,11 +572,12 @@ def validate_trajectory(traj: dict) -> dict[str, np.ndarray]:
 
     Args:
         traj: dict with ``t`` (T+1,), ``states`` (T+1, 6), ``u_h``/``u_a``/``u`` (T, 2),
-            ``mode`` (T,) in {0, 1, 2}, ``obstacles`` (T+1, K, 5) NaN-padded. Extra arrays
-            are kept.
+            ``mode`` (T,) in {0, 1, 2}, ``obstacles`` (T+1, K, 5) NaN-padded, and
+            optionally the :data:`STEP_KEYS` (T,): ``rewards``, ``terminations``,
+            ``truncations`` (all three or none). Extra arrays are kept.
 
     Returns:
-        A new dict of numpy arrays (float64, ``mode`` int8).
+        A new dict of numpy arrays (float64, ``mode`` int8, the flags bool).
 
     Raises:
         InvalidArgumentError: naming the array and the expected shape.
@@ -608,7 +618,39 @@ def validate_trajectory(traj: dict) -> dict[str, np.ndarray]:
         raise InvalidArgumentError(
             f"trajectory['obstacles'] must have shape ({n + 1}, K, 5), got {obs.shape}"
         )
+    present = [k for k in STEP_KEYS if k in out]
+    if present and len(present) != len(STEP_KEYS):
+        raise InvalidArgumentError(
+            f"trajectory: has {present} but not {[k for k in STEP_KEYS if k not in out]}; "
+            f"the per-step arrays {list(STEP_KEYS)} go together"
+        )
+    for k in present:
+        if out[k].shape != (n,):
+            raise InvalidArgumentError(
+                f"trajectory[{k!r}] must have shape ({n},), got {out[k].shape}"
+            )
+        if STEP_KEYS[k] is np.bool_ and not np.all(np.isin(out[k], (0, 1))):
+            raise InvalidArgumentError(f"trajectory[{k!r}] must hold booleans")
+        out[k] = out[k].astype(STEP_KEYS[k])
+    if present:
+        if not np.all(np.isfinite(out["rewards"])):
+            raise InvalidArgumentError("trajectory['rewards'] must be finite")
+        ends = out["terminations"] | out["truncations"]
+        if (
+            np.any(ends[:-1])
+            or (n and not ends[-1])
+            or np.any(out["terminations"] & ends & out["truncations"])
+        ):
+            raise InvalidArgumentError(
+                "trajectory: exactly the last step must be terminated or truncated (not both)"
+            )
     return out
+
+
+def has_step_arrays(traj: dict) -> bool:
+    """Whether a loaded trajectory holds the :data:`STEP_KEYS` (files written before
+    they were added do not)."""
+    return all(k in traj for k in STEP_KEYS)
 
 
 def save_trajectory(run_dir: str | os.PathLike, trial_id: str, traj: dict) -> Path:
@@ -882,6 +924,7 @@ __all__ = [
     "RECORD_COLUMNS",
     "RunLockedError",
     "SPEC_COLUMNS",
+    "STEP_KEYS",
     "StorageError",
     "TRAJECTORY_KEYS",
     "TRIAL_COLUMNS",
@@ -892,6 +935,7 @@ __all__ = [
     "encode_npz",
     "encode_trajectory",
     "format_row",
+    "has_step_arrays",
     "init_run",
     "iter_trajectories",
     "load_config",
