@@ -7,7 +7,9 @@ from typing import Any, Literal, final
 import numpy as np
 import numpy.typing as npt
 from numpy.typing import ArrayLike, NDArray
-from typing_extensions import Self
+from typing_extensions import Self, Unpack
+
+from sasc.control.options import ControllerOptions
 
 _F64 = npt.NDArray[np.float64]
 
@@ -190,7 +192,9 @@ class KoopmanModel:
 
 @final
 class SafetyController:
-    def __new__(cls, model: KoopmanModel, preset: str | None = None, **config: Any) -> Self: ...
+    def __new__(
+        cls, model: KoopmanModel, preset: str | None = None, **config: Unpack[ControllerOptions]
+    ) -> Self: ...
     @staticmethod
     def presets() -> list[str]: ...
     @property

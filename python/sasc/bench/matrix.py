@@ -14,12 +14,13 @@ from typing import Any
 
 import gymnasium as gym
 
+from sasc.control.options import SharedControlOptions
 from sasc.operators.base import Operator
 
 #: Shared-control configurations by name: ``SharedControl(env, **options)``.
 #: "paper" is the paper's method (``preset="paper"``); where ``SharedControl`` does not
 #: take that option yet its cells are reported as unavailable.
-CONFIGS: dict[str, dict[str, Any]] = {"sasc": {}, "paper": {"preset": "paper"}}
+CONFIGS: dict[str, SharedControlOptions] = {"sasc": {}, "paper": {"preset": "paper"}}
 #: Column of the operator flying alone.
 ALONE = "alone"
 

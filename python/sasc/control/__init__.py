@@ -15,9 +15,11 @@ from sasc.control.adapters import box2d_lander_adapter, sasc_adapter
 from sasc.control.collect import Trajectory, collect, fit
 from sasc.control.controllers import SafetyAutonomy, SharedPolicy
 from sasc.control.models import default_model
+from sasc.control.options import ControllerOptions
 from sasc.control.wrapper import SharedControl
 
 __all__ = [
+    "ControllerOptions",
     "Edmd",
     "KoopmanModel",
     "SafetyAutonomy",

@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from sasc.control.options import ControllerOptions
+
 StateAdapter = Callable[[Any, dict, Any], "tuple[np.ndarray, dict]"]
 
 #: Gymnasium Box2D lander constants (gymnasium/envs/box2d/lunar_lander.py).
@@ -119,15 +121,15 @@ def adapter_for(env: Any) -> StateAdapter:
 #: autonomy-alone hover, 50 starts: edge_scale 4 m 88%, 5 m and 6 m 100%). The sasc
 #: worlds are 40 m wide with the start 6 m from the left edge, where the library
 #: default of 4 m is best (docs/control.md, "Fourth shift").
-BOX2D_CONFIG: dict[str, Any] = {"edge_scale": 6.0}
+BOX2D_CONFIG: ControllerOptions = {"edge_scale": 6.0}
 
 
-def default_config_for(env: Any) -> dict[str, Any]:
+def default_config_for(env: Any) -> ControllerOptions:
     """Controller options tuned for ``env``'s world (empty if none are needed or
     the env is not a built-in one); ``SharedControl`` puts the caller's options
     over them."""
     if _is_box2d_lander(env):
-        return dict(BOX2D_CONFIG)
+        return BOX2D_CONFIG.copy()
     return {}
 
 

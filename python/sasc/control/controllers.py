@@ -3,11 +3,16 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sasc._sasc import KoopmanModel, SafetyController
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
+
+    from sasc.control.options import ControllerOptions
 
 
 def _context(info: dict) -> dict:
@@ -26,7 +31,7 @@ class SafetyAutonomy:
 
     Args:
         model: a fitted KoopmanModel.
-        **config: SafetyController options (docs/control.md).
+        **config: SafetyController options (:class:`sasc.control.options.ControllerOptions`).
 
     Example:
         >>> from sasc.control import SafetyAutonomy, default_model
@@ -37,7 +42,7 @@ class SafetyAutonomy:
         (2,)
     """
 
-    def __init__(self, model: KoopmanModel, **config: Any) -> None:
+    def __init__(self, model: KoopmanModel, **config: Unpack[ControllerOptions]) -> None:
         if not isinstance(model, KoopmanModel):
             raise TypeError(f"model: expected a KoopmanModel, got {type(model).__name__}")
         self.controller = SafetyController(model, **config)
@@ -60,10 +65,10 @@ class SharedPolicy:
 
     Args:
         model: a fitted KoopmanModel.
-        **config: SafetyController options (docs/control.md).
+        **config: SafetyController options (:class:`sasc.control.options.ControllerOptions`).
     """
 
-    def __init__(self, model: KoopmanModel, **config: Any) -> None:
+    def __init__(self, model: KoopmanModel, **config: Unpack[ControllerOptions]) -> None:
         if not isinstance(model, KoopmanModel):
             raise TypeError(f"model: expected a KoopmanModel, got {type(model).__name__}")
         self.controller = SafetyController(model, **config)

@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from gymnasium.vector import VectorEnv, VectorWrapper
@@ -11,6 +11,11 @@ from gymnasium.vector import VectorEnv, VectorWrapper
 from sasc._sasc import KoopmanModel, SafetyController
 from sasc.control.models import default_model
 from sasc.envs.vector import LanderVectorEnv
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
+
+    from sasc.control.options import ControllerOptions
 
 #: Per-step info keys the wrapper adds (arrays with one row per env).
 SHARED_INFO_KEYS = ("u_h", "u_a", "u", "mode")
@@ -30,10 +35,12 @@ class SharedControlVector(VectorWrapper):
     Args:
         env: a :class:`LanderVectorEnv`, possibly wrapped.
         model: the Koopman model; default: :func:`default_model` of the layout.
-        **config: SafetyController options (docs/control.md).
+        **config: SafetyController options (:class:`sasc.control.options.ControllerOptions`).
     """
 
-    def __init__(self, env: VectorEnv, model: KoopmanModel | None = None, **config: Any) -> None:
+    def __init__(
+        self, env: VectorEnv, model: KoopmanModel | None = None, **config: Unpack[ControllerOptions]
+    ) -> None:
         super().__init__(env)
         base = env.unwrapped
         if not isinstance(base, LanderVectorEnv):

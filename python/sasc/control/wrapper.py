@@ -3,7 +3,7 @@ control to the operator's actions."""
 
 from __future__ import annotations
 
-from typing import Any, SupportsFloat
+from typing import TYPE_CHECKING, Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -11,6 +11,11 @@ import numpy as np
 from sasc._sasc import KoopmanModel, SafetyController
 from sasc.control.adapters import StateAdapter, adapter_for, default_config_for
 from sasc.control.models import ALIASES, default_model
+
+if TYPE_CHECKING:
+    from typing_extensions import Unpack
+
+    from sasc.control.options import ControllerOptions, Preset
 
 
 def _model_for(env: gym.Env) -> KoopmanModel:
@@ -45,7 +50,8 @@ class SharedControl(gym.Wrapper[Any, np.ndarray, Any, Any], gym.utils.RecordCons
         preset: ``"default"`` or ``"paper"`` (the paper's method, docs/control.md);
             given, the preset is the whole configuration (the env's own
             defaults are not laid over it), ``**config`` still is.
-        **config: SafetyController options (docs/control.md), over the env's own
+        **config: SafetyController options (:class:`sasc.control.options.ControllerOptions`,
+            docs/control.md), over the env's own
             defaults (``sasc.control.adapters.default_config_for``) or the preset.
 
     Example:
@@ -67,8 +73,8 @@ class SharedControl(gym.Wrapper[Any, np.ndarray, Any, Any], gym.utils.RecordCons
         model: KoopmanModel | None = None,
         state_adapter: StateAdapter | None = None,
         numeric_info: bool = False,
-        preset: str | None = None,
-        **config: Any,
+        preset: Preset | None = None,
+        **config: Unpack[ControllerOptions],
     ) -> None:
         gym.utils.RecordConstructorArgs.__init__(
             self,
@@ -91,7 +97,9 @@ class SharedControl(gym.Wrapper[Any, np.ndarray, Any, Any], gym.utils.RecordCons
         self.adapter = state_adapter or adapter_for(env)
         self.model = model if model is not None else _model_for(env)
         if preset is None:
-            self.controller = SafetyController(self.model, **{**default_config_for(env), **config})
+            options = default_config_for(env)
+            options.update(config)  # the caller's options over the env's defaults
+            self.controller = SafetyController(self.model, **options)
         else:
             self.controller = SafetyController(self.model, preset=preset, **config)
         if not isinstance(numeric_info, bool):
