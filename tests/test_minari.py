@@ -112,3 +112,51 @@ def test_tampered_trajectories_and_bad_arguments_are_refused(run_dir, datasets, 
     storage.store_trial(bad, row, traj, None)
     with pytest.raises(ReplayMismatchError, match=row["trial_id"]):
         to_minari(bad, "sasc/bad-v0", paradigm=None)
+
+
+@pytest.fixture(scope="module")
+def open_run(tmp_path_factory):
+    """Two skilled participants in the open world: every trial a success (30 s limit)."""
+    from sasc.operators.simulated import OperatorParams
+
+    skilled = OperatorParams(
+        overgain=1.0, motor_noise=0.0, bang_bang=0.0, lapse_rate=0.0, anticipation=1.0
+    ).to_dict()
+    d = tmp_path_factory.mktemp("open-run")
+    options = {"max_time_s": 30, "participants": [skilled, skilled]}
+    run_study(d, study_config(2, 1, ("open",), seed=3, options=options), executor="serial")
+    assert {r["outcome"] for r in storage.load_trials(d)} == {"success"}
+    return d
+
+
+def test_il_train_learns_from_a_minari_dataset(open_run, datasets, tmp_path, capsys):
+    pytest.importorskip("torch")
+    from sasc.imitation import ILPolicy
+
+    assert main(["data", "to-minari", str(open_run), "--dataset-id", "sasc/open-shared-v0"]) == 0
+    out = tmp_path / "out"
+    args = ["il", "train", "--dataset", "sasc/open-shared-v0", "--out", str(out)]
+    assert main([*args, "--epochs", "2", "--seed", "1", "--quiet"]) == 0
+    assert "sasc/open-shared-v0 (open): 2 demonstrations" in capsys.readouterr().out
+    stem = out / "il" / "policy-open"
+    assert stem.with_suffix(".mlp.json").exists()
+    meta = ILPolicy.load(stem).metadata
+    assert meta["filters"] == {"minari": "sasc/open-shared-v0", "outcome": "success"}
+    shared = [r for r in storage.load_trials(open_run) if r["paradigm"] == "shared"]
+    assert meta["n_train_steps"] + meta["n_val_steps"] == sum(r["n_steps"] for r in shared)
+
+
+def test_il_train_refuses_bad_dataset_arguments(run_dir, open_run, datasets, tmp_path, capsys):
+    out = ["--out", str(tmp_path / "out")]
+    assert main(["il", "train", "--dataset", "sasc/none-v0", *out]) == 2
+    assert "no Minari dataset 'sasc/none-v0'" in capsys.readouterr().err
+    assert main(["il", "train", str(open_run), "--dataset", "sasc/none-v0", *out]) == 2
+    assert "one of them" in capsys.readouterr().err
+    assert main(["il", "train", "--dataset", "sasc/none-v0"]) == 2
+    assert "--out: required" in capsys.readouterr().err
+    assert main(["il", "train", str(open_run), *out]) == 2
+    assert "--out: only with --dataset" in capsys.readouterr().err
+    # The passage run has no successful shared trial.
+    to_minari(run_dir, "sasc/passage-failures-v0")
+    assert main(["il", "train", "--dataset", "sasc/passage-failures-v0", *out, "--quiet"]) == 2
+    assert "no successful episode" in capsys.readouterr().err

@@ -179,25 +179,66 @@ def to_minari(
     )
 
 
-def demonstrations(dataset: Any, env: str, label: str = "u_h") -> Any:
+def load_minari_dataset(dataset_id: str) -> Any:
+    """``minari.load_dataset(dataset_id)``; a missing dataset is an InvalidArgumentError
+    saying where it was looked for."""
+    minari = _minari()
+    try:
+        return minari.load_dataset(dataset_id)
+    except FileNotFoundError as e:
+        raise InvalidArgumentError(
+            f"dataset: no Minari dataset {dataset_id!r} ({e}); write one with "
+            "`sasc data to-minari`, or set MINARI_DATASETS_PATH to where it is"
+        ) from None
+
+
+def dataset_env(dataset: Any) -> str:
+    """The sasc env key (``"open"``, ``"moving"``, ``"passage"``) of a dataset's env.
+
+    Raises:
+        InvalidArgumentError: the dataset was not recorded in a sasc lander env.
+    """
+    spec = dataset.spec.env_spec
+    env_id = getattr(spec, "id", None)
+    for key, registered in ENV_IDS.items():
+        if registered == env_id:
+            return key
+    raise InvalidArgumentError(
+        f"dataset: {dataset.spec.dataset_id} was recorded in {env_id!r}; expected one of "
+        f"the sasc envs {sorted(ENV_IDS.values())}"
+    )
+
+
+def demonstrations(
+    dataset: Any, env: str | None = None, label: str = "u_h", outcome: str | None = None
+) -> Any:
     """A Minari dataset written by :func:`to_minari` as
     :class:`sasc.imitation.Demonstrations` (for ``train_policy``).
 
     Args:
         dataset: a ``minari.MinariDataset`` or its id.
-        env: the env key the episodes were flown in.
+        env: the env key the episodes were flown in (default: the dataset's,
+            :func:`dataset_env`).
         label: ``"u_h"`` (the operator's command) or ``"u"`` (the applied action).
+        outcome: keep only the episodes that ended so (e.g. ``"success"``, what
+            ``sasc il train`` learns from); None keeps every episode.
     """
     from sasc.imitation.dataset import Trajectory, from_trajectories
 
     if isinstance(dataset, str):
-        dataset = _minari().load_dataset(dataset)
+        dataset = load_minari_dataset(dataset)
+    if env is None:
+        env = dataset_env(dataset)
+    if outcome is not None and outcome not in OUTCOMES[1:]:
+        raise InvalidArgumentError(f"outcome: expected one of {OUTCOMES[1:]}, got {outcome!r}")
     trajectories = []
     for ep in dataset.iterate_episodes():
         info = ep.infos
         missing = [k for k in INFO_KEYS if k not in info]
         if missing:
             raise InvalidArgumentError(f"dataset: episode {ep.id} lacks infos {missing}")
+        if outcome is not None and int(info["outcome_code"][-1]) != OUTCOMES.index(outcome):
+            continue
         trajectories.append(
             Trajectory(
                 trial_id=f"minari-{ep.id}",
@@ -211,4 +252,5 @@ def demonstrations(dataset: Any, env: str, label: str = "u_h") -> Any:
                 obstacles=np.asarray(info["obstacles"], dtype=np.float64),
             )
         )
-    return from_trajectories(trajectories, label=label, filters={"minari": dataset.spec.dataset_id})
+    filters = {"minari": dataset.spec.dataset_id, "outcome": outcome}
+    return from_trajectories(trajectories, label=label, filters=filters)

@@ -5,6 +5,8 @@ trains pi_il on the run's successful shared-control demonstrations, one policy p
 environment (the paper's setting, see :mod:`sasc.imitation.pipeline`), and writes
 ``RUN_DIR/il/policy-<env>.pt`` (state_dict), ``.json`` (configuration) and
 ``.mlp.json`` (the Rust export); ``--pooled`` trains one ``policy-all`` instead.
+``sasc il train --dataset MINARI_ID --out DIR`` trains on the successful episodes of
+a Minari dataset (``sasc data to-minari``) and writes ``DIR/il/policy-<env>.*``.
 ``sasc il eval RUN_DIR [--episodes N]`` rolls out pi_il and pi_il-sc in every
 environment that has a trained policy and writes ``RUN_DIR/il/summary.json`` and
 figures.
@@ -45,14 +47,37 @@ def train_config(args: argparse.Namespace, prefix: str = ""):
 
 
 def _train(args: argparse.Namespace) -> int:
-    from sasc.imitation.pipeline import train_run
+    from sasc.errors import InvalidArgumentError
+    from sasc.imitation.pipeline import train_dataset, train_run
 
+    if (args.run_dir is None) == (args.dataset is None):
+        raise InvalidArgumentError(
+            "il train: give a study run directory or --dataset MINARI_ID (one of them)"
+        )
+    if args.dataset is not None:
+        if args.out is None:
+            raise InvalidArgumentError("--out: required with --dataset (where il/ is written)")
+        if args.env or args.pooled or args.paradigm is not None:
+            raise InvalidArgumentError(
+                "--env, --pooled, --paradigm: not with --dataset (a dataset holds one env "
+                "and the paradigm it was exported with)"
+            )
+        train_dataset(
+            args.dataset,
+            args.out,
+            config=train_config(args),
+            label=args.label,
+            progress=not args.quiet,
+        )
+        return 0
+    if args.out is not None:
+        raise InvalidArgumentError("--out: only with --dataset (a run's policies go to RUN_DIR/il)")
     train_run(
         args.run_dir,
         envs=args.env,
         pooled=args.pooled,
         config=train_config(args),
-        paradigm=args.paradigm,
+        paradigm=args.paradigm or "shared",
         label=args.label,
         progress=not args.quiet,
     )
@@ -130,8 +155,19 @@ def register(subparsers) -> None:
     sub = il.add_subparsers(dest="il_command", metavar="ACTION")
     sub.required = True
 
-    tr = sub.add_parser("train", help="behaviour-clone pi_il from a run's demonstrations")
-    tr.add_argument("run_dir", type=Path, help="study run directory")
+    tr = sub.add_parser(
+        "train",
+        help="behaviour-clone pi_il from a run's demonstrations or a Minari dataset",
+        description="Trains on the successful demonstrations of a study run directory "
+        "(policies in RUN_DIR/il/) or of a Minari dataset written by `sasc data to-minari` "
+        "(--dataset ID --out DIR: policies in DIR/il/; datasets are looked up under "
+        "$MINARI_DATASETS_PATH, default ~/.minari/datasets).",
+    )
+    tr.add_argument("run_dir", type=Path, nargs="?", help="study run directory")
+    tr.add_argument(
+        "--dataset", metavar="MINARI_ID", help="a Minari dataset id instead of a run directory"
+    )
+    tr.add_argument("--out", type=Path, help="with --dataset: output directory (DIR/il/)")
     tr.add_argument("--env", nargs="+", choices=ENVS, help="environments (default: the run's)")
     tr.add_argument(
         "--pooled",
@@ -151,7 +187,9 @@ def register(subparsers) -> None:
         default="u_h",
         help="learn the operator's command u_h (default) or the applied u",
     )
-    tr.add_argument("--paradigm", choices=("shared", "user"), default="shared")
+    tr.add_argument(
+        "--paradigm", choices=("shared", "user"), help="trials to learn from (default shared)"
+    )
     tr.add_argument("--quiet", action="store_true", help="no progress bar")
     tr.set_defaults(func=_train)
 

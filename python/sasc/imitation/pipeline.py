@@ -9,7 +9,9 @@ incompatible behaviours at the same states. The paper shows reproductions per
 environment (Figs. 6-7). ``pooled=True`` trains one policy on every environment's
 demonstrations (for comparison; ``il/policy-all``).
 
-``sasc il train RUN_DIR`` = :func:`train_run`, ``sasc il eval RUN_DIR`` =
+``sasc il train RUN_DIR`` = :func:`train_run`, ``sasc il train --dataset ID --out DIR``
+= :func:`train_dataset` (a Minari dataset written by ``sasc data to-minari``),
+``sasc il eval RUN_DIR`` =
 :func:`sasc.imitation.evaluate.evaluate_run`, and ``sasc study run --with-il``
 calls :func:`run_il` after the study, then rebuilds the report.
 """
@@ -17,11 +19,13 @@ calls :func:`run_il` after the study, then rebuilds the report.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # torch is imported only when training
+    from sasc.imitation.dataset import Demonstrations
     from sasc.imitation.train import TrainConfig
 
 ENVS = ("open", "moving", "passage")
@@ -73,6 +77,45 @@ def _remove_policy(stem: Path) -> bool:
     return gone
 
 
+def _train_one(
+    demos: Demonstrations,
+    env: str | None,
+    stem: Path,
+    config: TrainConfig,
+    progress: bool,
+    log: Callable[[str], None],
+    what: str,
+) -> TrainedPolicy:
+    """Trains pi_il on ``demos`` and writes ``stem``'s ``.pt``, ``.json`` and ``.mlp.json``."""
+    from sasc.imitation.export import export_mlp
+    from sasc.imitation.train import train_policy
+
+    log(
+        f"il train: {what}{len(demos.trajectories)} demonstrations, "
+        f"{len(demos)} steps, label {demos.label}"
+    )
+    res = train_policy(demos, config, progress=progress)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    res.policy.save(stem)
+    export_mlp(res.policy, stem.with_suffix(".mlp.json"))
+    meta = res.policy.metadata
+    acc = meta.get("val_accuracy")
+    log(
+        f"il train: wrote {stem}.{{pt,json,mlp.json}}; epochs {len(res.history)}, "
+        f"best {meta['best_epoch']}, validation accuracy "
+        + (json.dumps({k: round(v, 3) for k, v in acc.items()}) if acc else "n/a")
+    )
+    return TrainedPolicy(
+        env=env,
+        stem=stem,
+        n_demonstrations=len(demos.trajectories),
+        n_steps=len(demos),
+        epochs_run=len(res.history),
+        best_epoch=int(meta["best_epoch"]),
+        val_accuracy=acc,
+    )
+
+
 def train_run(
     run_dir: str | Path,
     *,
@@ -107,8 +150,7 @@ def train_run(
     """
     from sasc.errors import InvalidArgumentError
     from sasc.imitation.dataset import load_demonstrations
-    from sasc.imitation.export import export_mlp
-    from sasc.imitation.train import TrainConfig, train_policy
+    from sasc.imitation.train import TrainConfig
 
     run_dir = Path(run_dir)
     config = config or TrainConfig()
@@ -126,36 +168,60 @@ def train_run(
                 + (f" (removed the stale {stem.name})" if stale else "")
             )
             continue
-        log(
-            f"il train: {name}: {len(demos.trajectories)} demonstrations, "
-            f"{len(demos)} steps, label {label}"
-        )
-        res = train_policy(demos, config, progress=progress)
-        res.policy.save(stem)
-        export_mlp(res.policy, stem.with_suffix(".mlp.json"))
-        meta = res.policy.metadata
-        acc = meta.get("val_accuracy")
-        done.append(
-            TrainedPolicy(
-                env=env,
-                stem=stem,
-                n_demonstrations=len(demos.trajectories),
-                n_steps=len(demos),
-                epochs_run=len(res.history),
-                best_epoch=int(meta["best_epoch"]),
-                val_accuracy=acc,
-            )
-        )
-        log(
-            f"il train: wrote {stem}.{{pt,json,mlp.json}}; epochs {len(res.history)}, "
-            f"best {meta['best_epoch']}, validation accuracy "
-            + (json.dumps({k: round(v, 3) for k, v in acc.items()}) if acc else "n/a")
-        )
+        done.append(_train_one(demos, env, stem, config, progress, log, f"{name}: "))
     if not done:
         raise InvalidArgumentError(
             f"run_dir: {run_dir} has no successful {paradigm} demonstrations to train on"
         )
     return done
+
+
+def train_dataset(
+    dataset_id: str,
+    out_dir: str | Path,
+    *,
+    config: TrainConfig | None = None,
+    label: str = "u_h",
+    progress: bool = True,
+    log: Callable[[str], None] | None = print,
+) -> TrainedPolicy:
+    """Trains pi_il on the successful episodes of a Minari dataset (``minari.load_dataset``).
+
+    The dataset is one written by ``sasc data to-minari`` (one env; infos ``u_h``,
+    ``mode``, ... as :data:`sasc.data.minari_export.INFO_KEYS`). The policy goes
+    where :func:`train_run` puts a run's: ``OUT_DIR/il/policy-<env>``.
+
+    Args:
+        dataset_id: the Minari id, e.g. ``"sasc/passage-shared-v0"`` (looked up
+            under ``$MINARI_DATASETS_PATH``, default ``~/.minari/datasets``).
+        out_dir: where ``il/policy-<env>.{pt,json,mlp.json}`` are written.
+        config, label, progress, log: as :func:`train_run`.
+
+    Raises:
+        InvalidArgumentError: no such dataset, a dataset of an env that is not a sasc
+            env, or one without successful episodes.
+    """
+    from sasc.data.minari_export import dataset_env, demonstrations, load_minari_dataset
+    from sasc.errors import InvalidArgumentError
+    from sasc.imitation.train import TrainConfig
+
+    dataset = load_minari_dataset(dataset_id)
+    env = dataset_env(dataset)
+    demos = demonstrations(dataset, env, label=label, outcome="success")
+    if len(demos) == 0:
+        raise InvalidArgumentError(
+            f"dataset: {dataset_id} has no successful episode to train on "
+            f"({dataset.total_episodes} episodes)"
+        )
+    return _train_one(
+        demos,
+        env,
+        policy_stem(out_dir, env),
+        config or TrainConfig(),
+        progress,
+        log or (lambda _msg: None),
+        f"{dataset_id} ({env}): ",
+    )
 
 
 def run_il(
@@ -188,4 +254,4 @@ def run_il(
     return evaluate_run(run_dir, episodes=episodes, seed=seed, progress=progress and bool(log))
 
 
-__all__ = ["ENVS", "TrainedPolicy", "policy_stem", "run_il", "train_run"]
+__all__ = ["ENVS", "TrainedPolicy", "policy_stem", "run_il", "train_dataset", "train_run"]
