@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections import defaultdict
 from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 from scipy import stats as sps
@@ -45,8 +46,8 @@ def rates_by(rows: list[dict], keys: tuple[str, ...]) -> dict[tuple, float]:
     Returns:
         ``{key tuple: fraction of successful trials}`` for every group with trials.
     """
-    n = defaultdict(int)
-    s = defaultdict(int)
+    n: defaultdict[tuple, int] = defaultdict(int)
+    s: defaultdict[tuple, int] = defaultdict(int)
     for r in rows:
         k = tuple(r[c] for c in keys)
         n[k] += 1
@@ -80,7 +81,13 @@ def wilcoxon_paired(x: Iterable[float], y: Iterable[float]) -> dict:
         raise InvalidArgumentError("wilcoxon_paired: values must be finite")
     d = x - y
     nz = int(np.count_nonzero(d))
-    out = {"n": int(d.size), "n_nonzero": nz, "statistic": None, "pvalue": None, "note": ""}
+    out: dict[str, Any] = {
+        "n": int(d.size),
+        "n_nonzero": nz,
+        "statistic": None,
+        "pvalue": None,
+        "note": "",
+    }
     if d.size == 0:
         out["note"] = "no pairs"
         return out
@@ -107,7 +114,13 @@ def mann_whitney(x: Iterable[float], y: Iterable[float]) -> dict:
     y = np.asarray(list(y), dtype=np.float64)
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
         raise InvalidArgumentError("mann_whitney: values must be finite")
-    out = {"n_x": int(x.size), "n_y": int(y.size), "statistic": None, "pvalue": None, "note": ""}
+    out: dict[str, Any] = {
+        "n_x": int(x.size),
+        "n_y": int(y.size),
+        "statistic": None,
+        "pvalue": None,
+        "note": "",
+    }
     if x.size == 0 or y.size == 0:
         out["note"] = "empty sample"
         return out

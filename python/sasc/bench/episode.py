@@ -53,7 +53,7 @@ def gym_lander_outcome(env: gym.Env, terminated: bool) -> str | None:
     """The outcome of Gymnasium's own lander: landed (at rest), crashed or left."""
     if not terminated:
         return None
-    u = env.unwrapped
+    u: Any = env.unwrapped  # Gymnasium's LunarLander (its Box2D body: lander)
     if getattr(u, "game_over", False):
         return "crash_ground"
     if abs(float(u.lander.position[0]) - 10.0) >= 10.0:

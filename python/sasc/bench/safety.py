@@ -90,7 +90,8 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     options = {"il_policy": cell.il_policy}
     env = world.make()
     if world.model_key is not None:
-        env.unwrapped.layout_name = world.model_key
+        inner: Any = env.unwrapped  # any world's env; SharedControl reads layout_name
+        inner.layout_name = world.model_key
     controller = None
     if cell.column != ALONE:
         config = cell.column.split(":", 1)[1]
@@ -226,7 +227,9 @@ def run_bench(
                 bar.update(1)
     bar.close()
     ordered = [results[c.key] for c in cells]
-    data = {"cells": [{k: v for k, v in r.items() if k != "episodes"} for r in ordered]}
+    data: dict[str, Any] = {
+        "cells": [{k: v for k, v in r.items() if k != "episodes"} for r in ordered]
+    }
     data["settings"] = {
         "seed": cells[0].seed if cells else None,
         "episodes": cells[0].episodes if cells else None,

@@ -11,11 +11,14 @@ so it explores the state space without wrecking itself every few steps.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
 from sasc.control.adapters import StateAdapter, adapter_for, box2d_engine
+
+if TYPE_CHECKING:
+    from sasc._sasc import KoopmanModel
 
 
 @dataclass
@@ -136,9 +139,9 @@ def fit(
     trajectories: list[Trajectory],
     *,
     dt: float,
-    input: str = "engine",
+    input: Literal["action", "engine"] = "engine",
     ridge: float = 1e-8,
-):
+) -> KoopmanModel:
     """Fits a paper-basis Koopman model on collected trajectories.
 
     Args:

@@ -14,8 +14,9 @@ Importing this module registers ``sasc/Box2DObstacleOpen-v0``,
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -146,6 +147,13 @@ class ObstacleLunarLander(ll.LunarLander):
     * `render_mode`: as Gymnasium's.
     """
 
+    # Gymnasium's LunarLander declares its bodies None until reset; this env reads
+    # them only after. (Box2D bodies are untyped.)
+    lander: Any
+    moon: Any
+    #: Set below the class: :func:`obstacle_world_adapter`.
+    state_adapter: ClassVar[Callable[[Any, dict, Any], tuple[np.ndarray, dict]]]
+
     def __init__(self, world: str | ObstacleWorld = "open", render_mode: str | None = None):
         if isinstance(world, str):
             if world not in WORLDS:
@@ -188,7 +196,9 @@ class ObstacleLunarLander(ll.LunarLander):
         return body
 
     def _spawn_moving(self, y: float) -> None:
-        r = float(self.world_spec.moving_radius)
+        radius = self.world_spec.moving_radius
+        assert radius is not None  # only worlds with a moving obstacle spawn one
+        r = float(radius)
         speed = float(self.np_random.uniform(*self.world_spec.moving_speed))
         if self.moving_body is None:
             self.moving_body = self._circle((WORLD_W + r, y), r, kinematic=True)

@@ -134,8 +134,9 @@ class Layout:
         _sasc.validate_layout(text)
         d = json.loads(text)
         sp = d.get("spawner")
+        x0, x1, y0, y1 = (float(v) for v in d["bounds"])  # validated: four numbers
         return Layout(
-            bounds=tuple(float(v) for v in d["bounds"]),
+            bounds=(x0, x1, y0, y1),
             ground_y=float(d["ground_y"]),
             finish_x=float(d["finish_x"]),
             start=StartRegion(x=tuple(d["start"]["x"]), y=tuple(d["start"]["y"])),

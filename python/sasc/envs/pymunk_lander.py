@@ -16,6 +16,7 @@ Importing this module registers ``sasc/PymunkLanderOpen-v0``,
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -64,7 +65,11 @@ def _rot(a: float, p: tuple[float, float]) -> tuple[float, float]:
     return (c * p[0] - s * p[1], s * p[0] + c * p[1])
 
 
-def point_polygon_distance(p: tuple[float, float], poly: list[tuple[float, float]]) -> float:
+#: A polygon's vertices: (x, y) tuples, or an (n, 2) array.
+Polygon = Sequence[tuple[float, float]] | np.ndarray
+
+
+def point_polygon_distance(p: tuple[float, float], poly: Polygon) -> float:
     """Distance from point ``p`` to a convex polygon (negative inside); plain floats
     because the polygons have 4-6 vertices (numpy's per-call cost dominates)."""
     px, py = p
@@ -249,6 +254,7 @@ class PymunkLanderEnv(gym.Env):
         ).reshape(-1, 5)
         self.lander: PymunkLander | None = None
         self._done: str | None = None
+        self._moving: np.ndarray | None = None  # (5,): the moving obstacle, if one is out
 
     # ------------------------------------------------------------------ episode
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -297,7 +303,9 @@ class PymunkLanderEnv(gym.Env):
             x0, x1 = self.layout.bounds[:2]
             if m[0] + m[2] < x0 or m[0] - m[2] > x1:
                 self._moving = None
-                self._spawn_timer = self.np_random.uniform(*self.layout.spawner.delay)
+                spawner = self.layout.spawner
+                assert spawner is not None  # only a spawner's obstacle moves
+                self._spawn_timer = self.np_random.uniform(*spawner.delay)
         else:
             self._spawn_timer -= DT
         self._spawn_if_due()
@@ -308,13 +316,19 @@ class PymunkLanderEnv(gym.Env):
             return self._static.copy()
         return np.vstack([self._static, self._moving[None, :]])
 
+    def _flying(self) -> PymunkLander:
+        lander = self.lander
+        assert lander is not None  # reset built it; callers run after reset
+        return lander
+
     def _detect(self) -> str | None:
         s, (x0, x1, y0, y1) = self._state, self.layout.bounds
-        hull, legs = self.lander.hull_world(), self.lander.legs_world()
+        hull = self._flying().hull_world()
+        parts: list[Polygon] = [hull, *self._flying().legs_world()]
         for cx, cy, r, _, _ in self.obstacles().tolist():
             if math.hypot(cx - s[0], cy - s[1]) > r + LANDER_REACH:
                 continue  # nothing of the lander can reach it
-            if any(point_polygon_distance((cx, cy), part) <= r for part in (hull, *legs)):
+            if any(point_polygon_distance((cx, cy), part) <= r for part in parts):
                 return "crash_obstacle"
         if any(y <= self.layout.ground_y + TOUCH_TOLERANCE for _, y in hull):
             return "crash_ground"
@@ -365,7 +379,7 @@ class PymunkLanderEnv(gym.Env):
                 )
             )
             nearest = obstacles[k].copy()
-            hull = self.lander.hull_world()
+            hull = self._flying().hull_world()
             clearance = point_polygon_distance((nearest[0], nearest[1]), hull) - nearest[2]
         lay = self.layout
         return {
@@ -374,7 +388,7 @@ class PymunkLanderEnv(gym.Env):
             "obstacles": obstacles,
             "nearest_obstacle": nearest,
             "clearance": float(clearance),
-            "leg_contacts": self.lander.leg_contacts(),
+            "leg_contacts": self._flying().leg_contacts(),
             "engine": self._engine.copy(),
             "safety_context": {
                 "ground_y": float(lay.ground_y),

@@ -34,7 +34,7 @@ def controls_epilog() -> str:
     )
 
 
-def add_device_options(p: argparse.ArgumentParser) -> None:
+def add_device_options(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
     """``--device``, ``--dominant``, ``--gamepad-config``."""
     p.add_argument("--device", choices=DEVICES, default="keyboard", help="input device")
     p.add_argument(

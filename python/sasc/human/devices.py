@@ -241,6 +241,7 @@ def open_gamepad(index: int = 0, backend: str = "controller") -> Gamepad:
         )
     joy = pygame.joystick.Joystick(index)
     guid = joy.get_guid()
+    controller: Any
     try:
         from pygame._sdl2 import controller
     except ImportError:  # pygame without the SDL2 controller module: joystick only

@@ -239,7 +239,7 @@ def fly_trial(env: Any, io: TrialIO, seed: int, max_time_s: float, view: TrialVi
     wall["countdown_start"] = now_iso()
     io.operator.abort_reason = None
     t0 = io.clock.now()
-    shown = ""
+    shown: str | None = ""  # the countdown digit, then the HUD's mode label (None: none)
     while (left := COUNTDOWN_S - (io.clock.now() - t0)) > 1e-9:
         io.t_flight = -left
         if (digit := str(math.ceil(left - 1e-9))) != shown:  # redraw once per second
@@ -256,7 +256,7 @@ def fly_trial(env: Any, io: TrialIO, seed: int, max_time_s: float, view: TrialVi
     indicator = ModeIndicator()
     frame_ms: list[float] = []
     steps_per_frame: list[int] = []
-    outcome = None
+    outcome: str | None = None
     wall["flight_start"] = now_iso()
     t_start = io.clock.now()
     while rec.n < max_steps and io.operator.abort_reason is None:

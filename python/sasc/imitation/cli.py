@@ -102,7 +102,9 @@ def _eval(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_train_options(p: argparse.ArgumentParser, prefix: str = "") -> None:
+def add_train_options(
+    p: argparse.ArgumentParser | argparse._ArgumentGroup, prefix: str = ""
+) -> None:
     """The training hyper-parameter options (``prefix`` "il-" for ``study run``)."""
     o = f"--{prefix}"
     p.add_argument(f"{o}epochs", type=int, help="maximum epochs (200)")

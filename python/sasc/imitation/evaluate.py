@@ -560,7 +560,7 @@ def _json_default(v):
 def _save_episodes(path: Path, eps: list[Episode]) -> None:
     from sasc.study.storage import STEP_KEYS
 
-    arrays: dict[str, np.ndarray] = {}
+    arrays: dict[str, Any] = {}  # (numpy's stub reads **kwds as savez's bool option)
     for i, e in enumerate(eps):
         arrays[f"{i:03d}_{e.policy}_states"] = e.traj["states"]
         arrays[f"{i:03d}_{e.policy}_mode"] = e.traj["mode"]

@@ -343,7 +343,8 @@ def _atomic(path: Path, write) -> None:
 
 def config_from_dict(d: dict[str, Any]) -> PolicyConfig:
     """A :class:`PolicyConfig` from a plain dict (e.g. parsed CLI arguments)."""
-    return PolicyConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+    fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
+    return PolicyConfig(**fields)
 
 
 __all__ = [

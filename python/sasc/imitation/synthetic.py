@@ -46,7 +46,7 @@ def rollout(seed: int, steps: int = 120, noise: float = 0.05) -> dict[str, np.nd
         [rng.uniform(-8, -4), rng.uniform(8, 12), rng.uniform(-0.5, 0.5),
          rng.uniform(-2.0, 4.0), rng.uniform(-1, 1), rng.uniform(-0.3, 0.3)]
     )  # fmt: skip
-    states, u_h = [x.copy()], []
+    states, commands = [x.copy()], []
     for _ in range(steps):
         u = np.clip(scripted_action(x)[0] + rng.normal(0, noise, 2), -1, 1)
         thrust = 20.0 * max(u[0], 0.0)
@@ -57,8 +57,8 @@ def rollout(seed: int, steps: int = 120, noise: float = 0.05) -> dict[str, np.nd
         x[3:5] += DT * acc
         x[0:2] += DT * x[3:5]
         states.append(x.copy())
-        u_h.append(u)
-    u_h = np.asarray(u_h)
+        commands.append(u)
+    u_h = np.asarray(commands)
     T = len(u_h)
     return {
         "t": np.arange(T + 1) * DT,

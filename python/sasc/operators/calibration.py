@@ -30,7 +30,7 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -42,10 +42,23 @@ from sasc.operators.simulated import SimulatedOperator
 from sasc.operators.trial import ENV_IDS, fly_layout, trial_core
 from sasc.seeds import DEVELOPMENT_SEEDS, require_development
 
+_T = TypeVar("_T")
+
+
+def _paper(value: _T | None, what: str) -> _T:
+    """A paper figure the calibration needs (sasc/analysis/paper_results.json has them)."""
+    if value is None:
+        raise KeyError(f"paper_results.json lacks {what}")
+    return value
+
+
 #: Paper Table 2, "user-only first": success rate per env of naive operators.
-TARGETS = {e: paper_table2(e)["first"] for e in ENV_IDS}
+TARGETS = {e: _paper(paper_table2(e), f"Table 2 {e}")["first"] for e in ENV_IDS}
 #: Paper Table 1, user-only: (mean, sd) per metric per env.
-TABLE1_TARGETS = {m: {e: paper_table1(m, e, "user") for e in ENV_IDS} for m in TABLE1_METRICS}
+TABLE1_TARGETS = {
+    m: {e: _paper(paper_table1(m, e, "user"), f"Table 1 {m} {e}") for e in ENV_IDS}
+    for m in TABLE1_METRICS
+}
 #: Scale of a success residual in the objective: the 5-point target tolerance (#10).
 SUCCESS_SCALE = 0.05
 
@@ -75,10 +88,13 @@ class Knob:
         return float(v) if self.half_width is None else 0.5 * (v[0] + v[1])
 
     def set(self, cfg: PopulationConfig, value: float) -> PopulationConfig:
+        change: dict[str, Any]  # one PopulationConfig field: a float or a (lo, hi) range
         if self.half_width is None:
-            return replace(cfg, **{self.field: float(value)})
-        lo = max(0.0, value - self.half_width)
-        return replace(cfg, **{self.field: (lo, max(lo, value + self.half_width))})
+            change = {self.field: float(value)}
+        else:
+            lo = max(0.0, value - self.half_width)
+            change = {self.field: (lo, max(lo, value + self.half_width))}
+        return replace(cfg, **change)
 
 
 #: The fitted parameters: what makes naive people fail (lapses, aiming through a gap),
@@ -318,7 +334,9 @@ def _clip_x(x: np.ndarray, knobs: Sequence[Knob]) -> np.ndarray:
     return np.array([min(max(v, k.low), k.high) for v, k in zip(x, knobs, strict=True)])
 
 
-def config_at(x: Sequence[float], base: PopulationConfig, knobs: Sequence[Knob] = KNOBS):
+def config_at(
+    x: Sequence[float] | np.ndarray, base: PopulationConfig, knobs: Sequence[Knob] = KNOBS
+) -> PopulationConfig:
     """``base`` with each knob set to the matching value of ``x`` (clipped to bounds)."""
     cfg = base
     for k, v in zip(knobs, _clip_x(np.asarray(x, dtype=float), knobs), strict=True):
@@ -443,7 +461,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         ev = Evaluator(out / "cache", seeds, a.participants, a.trials, executor=ex)
         if a.check:
             exp = ev.expected(PopulationConfig())
-            result = {"config": PopulationConfig().to_dict(), "expected": exp}
+            result: dict[str, Any] = {"config": PopulationConfig().to_dict(), "expected": exp}
             result["objective"] = objective(exp)
         else:
             result = calibrate(ev, max_evals=a.max_evals, progress=not a.no_progress)

@@ -98,7 +98,8 @@ class PopulationConfig:
         extra = set(d) - names
         if extra:
             raise InvalidArgumentError(f"unknown PopulationConfig keys: {sorted(extra)}")
-        return replace(cls(), **{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
+        values: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
+        return replace(cls(), **values)
 
 
 def make_participant(

@@ -102,8 +102,8 @@ def plan_route(
         # The tightest x of the group decides the height: sample its span.
         best = None
         for k in range(9):
-            xs = x_a + (x_b - x_a) * k / 8.0
-            ivs = _free_intervals(xs, g, lo, hi, 0.0)
+            x_k = x_a + (x_b - x_a) * k / 8.0
+            ivs = _free_intervals(x_k, g, lo, hi, 0.0)
             if not ivs:
                 continue
             iv = min(
@@ -122,7 +122,8 @@ def plan_route(
         pts.append((x_b + lead, y))
     pts.append((max(finish_x + 5.0, pts[-1][0] + 1.0), h))
     pts.sort()
-    xs, ys = [], []
+    xs: list[float] = []
+    ys: list[float] = []
     for x, y in pts:
         if xs and x <= xs[-1] + 1e-6:
             continue

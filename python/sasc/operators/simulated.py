@@ -115,7 +115,8 @@ class OperatorParams:
             v = getattr(self, f.name)
             if not math.isfinite(v):
                 raise InvalidArgumentError(f"OperatorParams.{f.name} must be finite, got {v}")
-        positive = ("delay_s", "lapse_s", "cruise_speed", "max_tilt_deg", "cruise_height")
+        positive: tuple[str, ...] = ("delay_s", "lapse_s", "cruise_speed", "max_tilt_deg")
+        positive += ("cruise_height",)
         positive += ("a_main_belief", "b_side_belief", "prior_weight_s", "practice_tau_s")
         positive += ("reaim_s", "dash_tilt_deg")
         for name in positive:
@@ -338,7 +339,9 @@ class SimulatedOperator:
         x += vx * lead
         y += vy * lead
         th += om * lead
-        y_ref, slope = self._route.height(x)
+        route = self._route
+        assert route is not None  # command() refuses to run before reset() planned one
+        y_ref, slope = route.height(x)
         # Impatience: cruise speed, and a sprint that grows towards the finish line.
         x0, finish = self._x0, self._finish
         progress = (x - x0) / (finish - x0)

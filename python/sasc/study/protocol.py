@@ -209,7 +209,7 @@ def counterbalanced_orders(envs: tuple[str, ...], rng: np.random.Generator) -> l
     for tail in itertools.permutations(rest):
         base = (first, *tail)
         squares.append([base[i:] + base[:i] for i in range(k)])
-    orders = []
+    orders: list[tuple[str, ...]] = []
     for si in rng.permutation(len(squares)):
         rows = squares[int(si)]
         orders.extend(rows[int(ri)] for ri in rng.permutation(k))

@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Callable, Sequence
+from functools import partial
 from pathlib import Path
 
 from sasc.analysis.paper import paper_success_overall, paper_table1, paper_table2
@@ -86,6 +87,25 @@ def _gt(a: float | None, b: float | None) -> bool | None:
     return None if a is None or b is None else a > b
 
 
+def _fig4_shared_gt_user(s: dict, k: str) -> bool | None:
+    gt = _gt(s["fig4"][k]["shared"], s["fig4"][k]["user"])
+    return None if gt is None else bool(gt and _lt(s["fig4"][k]["p"], PAPER_ALPHA))
+
+
+def _table2_second_gt_first(s: dict, k: str) -> bool | None:
+    return _gt(s["table2"][k]["second"], s["table2"][k]["first"])
+
+
+def _table2_verdict(s: dict, k: str, sig: bool) -> bool | None:
+    p = s["table2"][k]["p"]
+    return None if p is None else (p < TRAINING_ALPHA) == sig
+
+
+def _table1_gt(s: dict, metric: str, e: str, first: str, second: str) -> bool | None:
+    per = s["table1"][metric][e]
+    return _gt(per[first], per[second])
+
+
 def findings(envs: Sequence[str]) -> dict[str, tuple[str, Callable[[dict], bool | None]]]:
     """The paper's qualitative findings as tests of one seed's summary.
 
@@ -98,14 +118,7 @@ def findings(envs: Sequence[str]) -> dict[str, tuple[str, Callable[[dict], bool 
         name = "all envs" if k == "all" else ENV_NAMES.get(k, k)
         out[f"fig4_shared_gt_user_{k}"] = (
             f"Fig. 4, {name}: shared > user-only, Wilcoxon p < {PAPER_ALPHA}",
-            lambda s, k=k: (
-                None
-                if _gt(s["fig4"][k]["shared"], s["fig4"][k]["user"]) is None
-                else bool(
-                    _gt(s["fig4"][k]["shared"], s["fig4"][k]["user"])
-                    and _lt(s["fig4"][k]["p"], PAPER_ALPHA)
-                )
-            ),
+            partial(_fig4_shared_gt_user, k=k),
         )
     for k in (*envs, "all"):
         paper = paper_table2(k)
@@ -115,31 +128,23 @@ def findings(envs: Sequence[str]) -> dict[str, tuple[str, Callable[[dict], bool 
         name = "all envs" if k == "all" else ENV_NAMES.get(k, k)
         out[f"table2_second_gt_first_{k}"] = (
             f"Table 2, {name}: user-only second > first",
-            lambda s, k=k: _gt(s["table2"][k]["second"], s["table2"][k]["first"]),
+            partial(_table2_second_gt_first, k=k),
         )
         verdict = "significant" if significant else "not significant"
         out[f"table2_verdict_{k}"] = (
             f"Table 2, {name}: training effect {verdict} at p < {TRAINING_ALPHA} "
             f"(paper: p {paper['mann_whitney_p']})",
-            lambda s, k=k, sig=significant: (
-                None
-                if s["table2"][k]["p"] is None
-                else (s["table2"][k]["p"] < TRAINING_ALPHA) == sig
-            ),
+            partial(_table2_verdict, k=k, sig=significant),
         )
     for e in envs:
         name = ENV_NAMES.get(e, e)
         out[f"table1_shared_slower_{e}"] = (
             f"Table 1, {name}: shared trials take longer than user-only",
-            lambda s, e=e: _gt(
-                s["table1"]["trial_time"][e]["shared"], s["table1"]["trial_time"][e]["user"]
-            ),
+            partial(_table1_gt, metric="trial_time", e=e, first="shared", second="user"),
         )
         out[f"table1_shared_lands_slower_{e}"] = (
             f"Table 1, {name}: shared final speed < user-only",
-            lambda s, e=e: _gt(
-                s["table1"]["final_speed"][e]["user"], s["table1"]["final_speed"][e]["shared"]
-            ),
+            partial(_table1_gt, metric="final_speed", e=e, first="user", second="shared"),
         )
     return out
 
@@ -298,7 +303,7 @@ def run_sweep(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     per_seed = {}
-    config = None
+    config: dict = {}  # every seed's protocol (seeds is not empty: set in the loop)
     for i, s in enumerate(seeds):
         config = study_config(
             n_participants=n_participants,
