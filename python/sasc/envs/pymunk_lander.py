@@ -16,6 +16,7 @@ Importing this module registers ``sasc/PymunkLanderOpen-v0``,
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -24,6 +25,7 @@ import pymunk
 from gymnasium import spaces
 
 from sasc.envs.layout import Layout, resolve_layout
+from sasc.envs.reward import DEFAULT_WEIGHTS, shaping, step_reward
 from sasc.operators.base import engine_power
 
 FPS = 50
@@ -45,8 +47,6 @@ LEG_REFERENCE_ANGLE = 0.05
 HULL_FRICTION, LEG_FRICTION = 0.1, math.sqrt(0.2 * 0.1)
 #: Distance (m) within which a part touches the ground (as sasc-core).
 TOUCH_TOLERANCE = 0.01
-#: The reward of sasc-core's env (RewardConfig defaults).
-PROGRESS, TILT, MAIN_FUEL, SIDE_FUEL, SUCCESS, CRASH = 100.0, 10.0, 0.3, 0.03, 100.0, -100.0
 _HULL = np.array(LANDER_POLY, dtype=float) / SCALE
 _HULL_POINTS = [(float(x), float(y)) for x, y in _HULL]
 _LEG_POINTS = [
@@ -65,7 +65,11 @@ def _rot(a: float, p: tuple[float, float]) -> tuple[float, float]:
     return (c * p[0] - s * p[1], s * p[0] + c * p[1])
 
 
-def point_polygon_distance(p: tuple[float, float], poly: list[tuple[float, float]]) -> float:
+#: A polygon's vertices: (x, y) tuples, or an (n, 2) array.
+Polygon = Sequence[tuple[float, float]] | np.ndarray
+
+
+def point_polygon_distance(p: tuple[float, float], poly: Polygon) -> float:
     """Distance from point ``p`` to a convex polygon (negative inside); plain floats
     because the polygons have 4-6 vertices (numpy's per-call cost dominates)."""
     px, py = p
@@ -250,6 +254,7 @@ class PymunkLanderEnv(gym.Env):
         ).reshape(-1, 5)
         self.lander: PymunkLander | None = None
         self._done: str | None = None
+        self._moving: np.ndarray | None = None  # (5,): the moving obstacle, if one is out
 
     # ------------------------------------------------------------------ episode
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -278,8 +283,7 @@ class PymunkLanderEnv(gym.Env):
         return self._state.astype(np.float32), self._info()
 
     def _shaping(self, s: np.ndarray) -> float:
-        span = self.finish_x - self.layout.bounds[0]
-        return -PROGRESS * (self.finish_x - s[0]) / span - TILT * abs(s[2])
+        return float(shaping(s[0], s[2], self.finish_x, self.layout.bounds[0], DEFAULT_WEIGHTS))
 
     def _spawn_if_due(self) -> None:
         sp = self.layout.spawner
@@ -299,7 +303,9 @@ class PymunkLanderEnv(gym.Env):
             x0, x1 = self.layout.bounds[:2]
             if m[0] + m[2] < x0 or m[0] - m[2] > x1:
                 self._moving = None
-                self._spawn_timer = self.np_random.uniform(*self.layout.spawner.delay)
+                spawner = self.layout.spawner
+                assert spawner is not None  # only a spawner's obstacle moves
+                self._spawn_timer = self.np_random.uniform(*spawner.delay)
         else:
             self._spawn_timer -= DT
         self._spawn_if_due()
@@ -310,13 +316,19 @@ class PymunkLanderEnv(gym.Env):
             return self._static.copy()
         return np.vstack([self._static, self._moving[None, :]])
 
+    def _flying(self) -> PymunkLander:
+        lander = self.lander
+        assert lander is not None  # reset built it; callers run after reset
+        return lander
+
     def _detect(self) -> str | None:
         s, (x0, x1, y0, y1) = self._state, self.layout.bounds
-        hull, legs = self.lander.hull_world(), self.lander.legs_world()
+        hull = self._flying().hull_world()
+        parts: list[Polygon] = [hull, *self._flying().legs_world()]
         for cx, cy, r, _, _ in self.obstacles().tolist():
             if math.hypot(cx - s[0], cy - s[1]) > r + LANDER_REACH:
                 continue  # nothing of the lander can reach it
-            if any(point_polygon_distance((cx, cy), part) <= r for part in (hull, *legs)):
+            if any(point_polygon_distance((cx, cy), part) <= r for part in parts):
                 return "crash_obstacle"
         if any(y <= self.layout.ground_y + TOUCH_TOLERANCE for _, y in hull):
             return "crash_ground"
@@ -343,12 +355,9 @@ class PymunkLanderEnv(gym.Env):
         self._state = self.lander.state()
         self._advance_obstacles()
         outcome = self._detect()
-        shaping = self._shaping(self._state)
-        reward = shaping - self._prev_shaping - MAIN_FUEL * self._engine[0]
-        reward -= SIDE_FUEL * abs(self._engine[1])
-        self._prev_shaping = shaping
-        if outcome is not None:
-            reward = SUCCESS if outcome == "success" else CRASH
+        pot = self._shaping(self._state)
+        reward = step_reward(pot, self._prev_shaping, self._engine, outcome, DEFAULT_WEIGHTS)
+        self._prev_shaping = pot
         self._done = outcome
         return (
             self._state.astype(np.float32),
@@ -370,7 +379,7 @@ class PymunkLanderEnv(gym.Env):
                 )
             )
             nearest = obstacles[k].copy()
-            hull = self.lander.hull_world()
+            hull = self._flying().hull_world()
             clearance = point_polygon_distance((nearest[0], nearest[1]), hull) - nearest[2]
         lay = self.layout
         return {
@@ -379,7 +388,7 @@ class PymunkLanderEnv(gym.Env):
             "obstacles": obstacles,
             "nearest_obstacle": nearest,
             "clearance": float(clearance),
-            "leg_contacts": self.lander.leg_contacts(),
+            "leg_contacts": self._flying().leg_contacts(),
             "engine": self._engine.copy(),
             "safety_context": {
                 "ground_y": float(lay.ground_y),

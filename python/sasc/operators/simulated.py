@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import random
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
@@ -114,7 +115,8 @@ class OperatorParams:
             v = getattr(self, f.name)
             if not math.isfinite(v):
                 raise InvalidArgumentError(f"OperatorParams.{f.name} must be finite, got {v}")
-        positive = ("delay_s", "lapse_s", "cruise_speed", "max_tilt_deg", "cruise_height")
+        positive: tuple[str, ...] = ("delay_s", "lapse_s", "cruise_speed", "max_tilt_deg")
+        positive += ("cruise_height",)
         positive += ("a_main_belief", "b_side_belief", "prior_weight_s", "practice_tau_s")
         positive += ("reaim_s", "dash_tilt_deg")
         for name in positive:
@@ -179,7 +181,7 @@ class SimulatedOperator:
         self._delay_steps = max(0, int(round(params.delay_s / DT)))
         self._route: Route | None = None
         self._rng = random.Random(params.seed)
-        self._buf: deque[list[float]] = deque(maxlen=self._delay_steps + 1)
+        self._buf: deque[Sequence[float]] = deque(maxlen=self._delay_steps + 1)
         self._tick = params.tick_steps
         self._period = params.tick_steps * DT
         self._tilt_max = math.radians(params.max_tilt_deg)
@@ -247,7 +249,7 @@ class SimulatedOperator:
         t = float(info.get("time", self._step * DT))
         return np.array(self.command(s, info.get("obstacles"), t))
 
-    def command(self, s: list[float], obstacles: Any, t: float) -> tuple[float, float]:
+    def command(self, s: Sequence[float], obstacles: Any, t: float) -> tuple[float, float]:
         """The fast form of :meth:`act` (the study loop calls this every step).
 
         Args:
@@ -299,7 +301,7 @@ class SimulatedOperator:
         self.skill = SkillState.from_dict(state)
 
     # ---------------------------------------------------------------- pilot
-    def _decide(self, s: list[float], obstacles: Any, t: float) -> tuple[float, float]:
+    def _decide(self, s: Sequence[float], obstacles: Any, t: float) -> tuple[float, float]:
         # The hot path of the study (once per control tick): locals instead of
         # attribute lookups and conditionals instead of min/max calls, with every
         # floating-point operation as in the plain cascade (bit-identical results;
@@ -337,7 +339,9 @@ class SimulatedOperator:
         x += vx * lead
         y += vy * lead
         th += om * lead
-        y_ref, slope = self._route.height(x)
+        route = self._route
+        assert route is not None  # command() refuses to run before reset() planned one
+        y_ref, slope = route.height(x)
         # Impatience: cruise speed, and a sprint that grows towards the finish line.
         x0, finish = self._x0, self._finish
         progress = (x - x0) / (finish - x0)
