@@ -237,7 +237,10 @@ finite = st.floats(-1.0, 1.0, allow_nan=False)
     st.sampled_from(["zero", "autonomy", "project"]),
 )
 def test_sa_mda_rule(uh, px, py, th, on_disagree):
-    c = SafetyController(default_model("box2d"), on_disagree=on_disagree)
+    # The fixed limits (off by default, where recoverability decides) set, so the
+    # static part of the predicate is checked too.
+    limits = {"tilt": 0.6, "ground_distance": 1.0, "edge_distance": 1.0}
+    c = SafetyController(default_model("box2d"), on_disagree=on_disagree, **limits)
     x = np.array([px, py, th, 0.0, 0.0, 0.0])
     d = c.decide(x, CTX, np.array(uh))
     u, ua, uh = d["u"], d["u_a"], np.array(uh)

@@ -31,16 +31,7 @@ def _success(env: str, paradigm: str) -> float:
     return wins / (PARTICIPANTS * TRIALS)
 
 
-# The calibrated population races for the line (docs/operators.md); in the moving and
-# passage envs the autonomy's shared arm does not yet keep such operators safe or moving
-# (issue #9, the safety room's work). Kept visible as known failures rather than tuning
-# operators to the shared arm.
-_RACING = pytest.mark.xfail(reason="calibrated racing operators: shared arm short (issue #9)")
-
-
-@pytest.mark.parametrize(
-    "env", ["open", pytest.param("moving", marks=_RACING), pytest.param("passage", marks=_RACING)]
-)
+@pytest.mark.parametrize("env", ["open", "moving", "passage"])
 def test_shared_control_beats_user_only(env):
     user, shared = _success(env, "user"), _success(env, "shared")
     assert shared >= user + 0.2, f"{env}: shared {shared:.2f} vs user {user:.2f}"

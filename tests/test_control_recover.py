@@ -28,9 +28,13 @@ def ctrl() -> SafetyController:
     return SafetyController(default_model("open"), recover=0.2, **ONLY)
 
 
-def test_off_by_default_and_validated():
+def test_on_by_default_off_in_the_paper_preset_and_validated():
     m = default_model("open")
-    assert SafetyController(m).config["recover"] is None
+    config = SafetyController(m).config
+    assert (config["recover"], config["recover_horizon"]) == (0.2, 2.5)
+    # the fixed ground, edge and tilt limits are left to it
+    assert config["tilt"] is None and config["ground_distance"] is None
+    assert SafetyController(m, preset="paper").config["recover"] is None
     with pytest.raises(InvalidArgumentError, match="recover_margin"):
         SafetyController(m, recover=0.2, recover_margin=-1.0)
     with pytest.raises(InvalidArgumentError, match="recover"):
@@ -52,7 +56,9 @@ def test_a_crossing_obstacle_is_seen_before_the_fixed_limits_would(ctrl):
     # An obstacle 5 m away closing at 4 m/s: statically clear by far.
     ctx = {**FREE, "obstacles": np.array([[25.5, 10.0, 1.0, -4.0, 0.0]])}
     x = np.array([20.0, 10.0, 0.0, 0.0, 0.0, 0.0])
-    static = SafetyController(default_model("open"), **{**ONLY, "obstacle_clearance": 0.4})
+    static = SafetyController(
+        default_model("open"), **{**ONLY, "obstacle_clearance": 0.4, "recover": None}
+    )
     assert static.decide(x, ctx, [0.2, 0.0])["mode"] != "replaced"
     assert ctrl.decide(x, ctx, [0.2, 0.0])["reason"] == "unrecoverable_obstacle"
     # the same obstacle moving away is no threat
@@ -66,3 +72,35 @@ def test_a_slow_upright_touch_down_is_a_landing(ctrl):
     assert ctrl.decide(x, FREE, [0.2, 0.0])["mode"] != "replaced"
     # engines cut there, the legs meet the ground too fast: the hull follows
     assert ctrl.decide(x, FREE, [-1.0, 0.0])["reason"] == "unrecoverable_ground"
+
+
+def test_a_fast_skimming_touch_is_not_a_landing(ctrl):
+    # Feet just above the ground, upright and barely sinking, but sliding at 8 m/s:
+    # the legs fold and the hull meets the ground.
+    x = np.array([20.0, 1.0 + 0.71 + 0.05, 0.0, 8.0, -0.3, 0.0])
+    assert ctrl.decide(x, FREE, [-1.0, 0.0])["reason"] == "unrecoverable_ground"
+
+
+def test_where_legs_crash_no_touch_down_is_a_landing(ctrl):
+    # The slow upright touch-down above, in a world where a leg's touch is a crash.
+    x = np.array([20.0, 1.0 + 0.71 + 0.15, 0.0, 0.0, -0.3, 0.0])
+    assert ctrl.decide(x, {**FREE, "legs_crash": True}, [0.2, 0.0])["mode"] == "replaced"
+    assert ctrl.decide(x, {**FREE, "legs_crash": False}, [0.2, 0.0])["mode"] != "replaced"
+    with pytest.raises(InvalidArgumentError, match="legs_crash"):
+        ctrl.decide(x, {**FREE, "legs_crash": "yes"}, [0.2, 0.0])
+
+
+def test_the_autonomy_steps_out_of_a_crossing_obstacles_path():
+    # An r = 1.4 m obstacle at the hovering lander's height, 8 m away, closing at
+    # 3.7 m/s. Flown on the model, the autonomy must leave its path in time.
+    model = default_model("moving")
+    ctrl = SafetyController(model)
+    x = np.array([20.0, 6.0, 0.0, 0.0, 0.0, 0.0])
+    obstacle = np.array([[28.0, 6.0, 1.4, -3.7, 0.0]])
+    closest = np.inf
+    for _ in range(150):
+        ctx = {"ground_y": 1.0, "bounds": np.array([0.0, 40.0, 0.0, 20.0]), "obstacles": obstacle}
+        x = model.predict(x, ctrl.autonomy(x, ctx))
+        obstacle = obstacle + np.array([[-3.7 * 0.02, 0.0, 0.0, 0.0, 0.0]])
+        closest = min(closest, np.hypot(*(x[:2] - obstacle[0, :2])) - obstacle[0, 2])
+    assert closest > 1.2  # the hull reaches 1.21 m from the centre

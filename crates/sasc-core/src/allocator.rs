@@ -104,10 +104,14 @@ impl Reason {
 /// The first six [`BODY_POINTS`] are the hull's corners (its touching the
 /// ground is the crash), the rest the legs' knees and feet.
 const HULL_POINTS: usize = 6;
-/// A predicted leg touch-down slower than this (m/s, descent) and more
-/// upright than [`LAND_TILT`] (rad) is a landing: the legs take it, the
-/// hull stays off the ground. Faster or more tilted, the hull follows.
+/// A predicted leg touch-down sinking slower than [`LAND_SPEED`] (m/s),
+/// sliding slower than [`LAND_SLIDE`] (m/s) and more upright than
+/// [`LAND_TILT`] (rad) is a landing: the legs take it, the hull stays off
+/// the ground. Faster, sliding or more tilted, the hull follows (a skimming
+/// touch at speed folds the legs). 1.5 m/s and 2 m/s (Gymnasium's heuristic
+/// pilot's touch-downs) let more crashes through on development seeds.
 const LAND_SPEED: f64 = 1.0;
+const LAND_SLIDE: f64 = 1.0;
 const LAND_TILT: f64 = 0.3;
 
 /// An env action in `model`'s input space.
@@ -186,15 +190,18 @@ impl Default for UnsafePredicate {
         UnsafePredicate {
             obstacle_distance: None,
             obstacle_clearance: Some(0.4),
-            ground_distance: Some(1.0),
-            edge_distance: Some(1.0),
-            tilt: Some(0.6),
+            // Ground, edges and tilt are left to the recoverability check:
+            // fixed limits there held racing pilots back until their time ran
+            // out (docs/control.md, "Unsafe predicate").
+            ground_distance: None,
+            edge_distance: None,
+            tilt: None,
             edge_tilt: EDGE_TILT,
             edge_tilt_distance: EDGE_TILT_DISTANCE,
-            lookahead: 0.6,
+            lookahead: 0.0,
             obstacle_lookahead: 1.0,
-            recover: None,
-            recover_horizon: 1.5,
+            recover: Some(0.2),
+            recover_horizon: 2.5,
             recover_margin: 0.25,
         }
     }
@@ -213,6 +220,7 @@ impl UnsafePredicate {
             edge_tilt_distance: EDGE_TILT_DISTANCE,
             lookahead: 0.0,
             obstacle_lookahead: 0.0,
+            recover: None,
             ..Self::default()
         }
     }
@@ -410,8 +418,15 @@ impl UnsafePredicate {
         if hull - ctx.ground_y < m {
             return Contact::Hit(Reason::UnrecoverableGround);
         }
+        if ctx.legs_crash && legs - ctx.ground_y < m {
+            return Contact::Hit(Reason::UnrecoverableGround);
+        }
         if legs <= ctx.ground_y {
-            return if x[4] > -LAND_SPEED && x[2].abs() < LAND_TILT {
+            return if !ctx.legs_crash
+                && x[4] > -LAND_SPEED
+                && x[3].abs() < LAND_SLIDE
+                && x[2].abs() < LAND_TILT
+            {
                 Contact::Landed
             } else {
                 Contact::Hit(Reason::UnrecoverableGround)
@@ -542,6 +557,7 @@ mod tests {
     fn tilted_into_a_near_edge_is_unsafe() {
         let p = UnsafePredicate::default();
         let ctx = SafetyContext {
+            legs_crash: false,
             ground_y: 1.0,
             bounds: [0.0, 40.0, 0.0, 20.0],
             obstacles: vec![],

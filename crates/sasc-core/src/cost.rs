@@ -19,6 +19,12 @@ use crate::error::{Result, SascError};
 use crate::limits::{ensure_range, MAX_COORD, MAX_COST_WEIGHT};
 use crate::scene::{SafetyContext, State};
 
+/// Extra ground clearance (m) the ground barrier keeps where a leg's touch is
+/// a crash ([`SafetyContext::legs_crash`]): the barrier is flat until close,
+/// so the lander hovers with its feet a few tenths of a metre up, which is a
+/// landing where legs may touch and a crash where they may not.
+pub const LEGS_CRASH_ROOM: f64 = 1.0;
+
 /// Weights and length scales of [`SafetyCost`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -285,13 +291,16 @@ impl SafetyCost {
     #[inline]
     pub fn eval_grad(&self, x: &State, t: f64, ctx: &SafetyContext, grad: &mut [f64; 6]) -> f64 {
         let terms = ctx.obstacles.iter().map(|c| self.obstacle_term(c));
-        self.eval_terms(x, None, t, ctx, terms, grad)
+        self.eval_terms(x, None, t, ctx, terms, [0.0, 0.0], grad)
     }
 
     /// [`Self::eval_grad`] with the obstacle terms of [`Self::prepare`] and
     /// `sc` = (sin theta, cos theta) of `x`, which the horizon loop shares
     /// with the model step.
     #[inline]
+    /// `v_ref` is the velocity the vx, vy terms pull towards (zero but for
+    /// the stabilising nominal's obstacle dodge, see `sac::dodge_velocity`).
+    #[allow(clippy::too_many_arguments)]
     pub fn eval_grad_prepared(
         &self,
         x: &State,
@@ -299,11 +308,13 @@ impl SafetyCost {
         t: f64,
         ctx: &SafetyContext,
         terms: &[ObstacleTerm],
+        v_ref: [f64; 2],
         grad: &mut [f64; 6],
     ) -> f64 {
-        self.eval_terms(x, Some(sc), t, ctx, terms.iter().copied(), grad)
+        self.eval_terms(x, Some(sc), t, ctx, terms.iter().copied(), v_ref, grad)
     }
 
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     fn eval_terms(
         &self,
@@ -312,19 +323,21 @@ impl SafetyCost {
         t: f64,
         ctx: &SafetyContext,
         terms: impl Iterator<Item = ObstacleTerm>,
+        v_ref: [f64; 2],
         grad: &mut [f64; 6],
     ) -> f64 {
         let (wt, wx, wy, wo) = (self.w_theta, self.w_vx, self.w_vy, self.w_omega);
+        let (ex, ey) = (x[3] - v_ref[0], x[4] - v_ref[1]);
         let mut l = (wt * x[2]) * (wt * x[2])
-            + (wx * x[3]) * (wx * x[3])
-            + (wy * x[4]) * (wy * x[4])
+            + (wx * ex) * (wx * ex)
+            + (wy * ey) * (wy * ey)
             + (wo * x[5]) * (wo * x[5]);
         *grad = [
             0.0,
             0.0,
             2.0 * wt * wt * x[2],
-            2.0 * wx * wx * x[3],
-            2.0 * wy * wy * x[4],
+            2.0 * wx * wx * ex,
+            2.0 * wy * wy * ey,
             2.0 * wo * wo * x[5],
         ];
         // Every obstacle at its predicted position (summed, so that a gap
@@ -357,7 +370,8 @@ impl SafetyCost {
         }
         let descent = (-x[4]).max(0.0);
         let gs = self.ground_scale + self.ground_speed_scale * descent;
-        let (v, dv) = self.barrier(x[1] - ctx.ground_y - self.ground_margin, gs);
+        let room = if ctx.legs_crash { LEGS_CRASH_ROOM } else { 0.0 };
+        let (v, dv) = self.barrier(x[1] - ctx.ground_y - self.ground_margin - room, gs);
         l += v;
         grad[1] += dv;
         if descent > 0.0 && gs > 0.0 {
@@ -394,6 +408,7 @@ mod tests {
 
     fn ctx() -> SafetyContext {
         SafetyContext {
+            legs_crash: false,
             ground_y: 0.0,
             bounds: [-10.0, 10.0, 0.0, 15.0],
             obstacles: vec![Circle {

@@ -530,6 +530,7 @@ impl LanderEnv {
     /// Ground, bounds and obstacles with their current velocities.
     pub fn safety_context(&self) -> SafetyContext {
         SafetyContext {
+            legs_crash: false,
             ground_y: self.layout.ground_y,
             bounds: self.layout.bounds,
             obstacles: self.obstacles(),

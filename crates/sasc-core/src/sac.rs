@@ -534,6 +534,19 @@ impl Sac {
         }
     }
 
+    /// Velocity the cost's vx, vy terms pull towards: the stabilising
+    /// nominal's obstacle dodge (zero when nothing threatens, and for the
+    /// other nominals). Penalising the dodge's own speed made SAC undo it:
+    /// a lander low in a crossing obstacle's path cut its engines instead of
+    /// climbing out of the way.
+    #[inline(always)]
+    fn velocity_reference(&self) -> [f64; 2] {
+        match self.cfg.nominal {
+            Nominal::Stabilize => self.dodge,
+            _ => [0.0, 0.0],
+        }
+    }
+
     /// Nominal control in model input space.
     fn nominal(&mut self, x: &State, ctx: &SafetyContext, u_h: &Action) -> Action {
         match self.cfg.nominal {
@@ -568,6 +581,7 @@ impl Sac {
         bound: f64,
     ) -> f64 {
         let dt = self.model.dt();
+        let v_ref = self.velocity_reference();
         let mut x = self.xs[s0];
         let mut sc = x[2].sin_cos();
         let mut j = self.prefix[s0];
@@ -580,7 +594,7 @@ impl Sac {
             j += dt
                 * self
                     .cost
-                    .eval_grad_prepared(&x, sc, t, ctx, &self.terms, &mut g);
+                    .eval_grad_prepared(&x, sc, t, ctx, &self.terms, v_ref, &mut g);
             if j >= bound {
                 break;
             }
@@ -620,6 +634,7 @@ impl Sac {
         let dt = self.model.dt();
         let n = self.n;
         let u1 = self.nominal(x, ctx, u_h);
+        let v_ref = self.velocity_reference();
         self.cost.prepare(ctx, &mut self.terms);
         // 1. Forward simulation of the nominal, with Jacobians and cost.
         //    The running cost l(x_k) and its gradient are evaluated on the
@@ -642,9 +657,15 @@ impl Sac {
             self.xs[k + 1] = next;
             sc = next[2].sin_cos();
             let t = (k + 1) as f64 * dt;
-            self.prefix[k + 1] =
-                self.cost
-                    .eval_grad_prepared(&next, sc, t, ctx, &self.terms, &mut self.lx[k + 1]);
+            self.prefix[k + 1] = self.cost.eval_grad_prepared(
+                &next,
+                sc,
+                t,
+                ctx,
+                &self.terms,
+                v_ref,
+                &mut self.lx[k + 1],
+            );
         }
         // 2. Adjoint, backwards: rho_k = A_k^T rho_{k+1} + dt l_x(x_k), rho_n = dt l_x(x_n).
         self.rho[n] = [0.0; 6];
@@ -763,6 +784,7 @@ mod tests {
         let mut sac =
             Sac::new(Arc::new(model), SafetyCost::default(), SacConfig::default()).unwrap();
         let ctx = SafetyContext {
+            legs_crash: false,
             ground_y: 1.0,
             bounds: [0.0, 40.0, 0.0, 20.0],
             obstacles: vec![

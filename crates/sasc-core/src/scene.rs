@@ -58,6 +58,12 @@ pub struct SafetyContext {
     pub bounds: [f64; 4],
     /// Obstacles currently in the world.
     pub obstacles: Vec<Circle>,
+    /// Whether a leg touching anything (the ground included) is a crash, as
+    /// in a world that lets only the hull-and-legs body fly free (e.g. the
+    /// Box2D obstacle worlds). False: the legs may land, the hull touching
+    /// is the crash (the sasc worlds, Gymnasium's lander).
+    #[serde(default)]
+    pub legs_crash: bool,
 }
 
 impl SafetyContext {

@@ -13,6 +13,7 @@ use std::sync::Arc;
 
 fn ctx() -> SafetyContext {
     SafetyContext {
+        legs_crash: false,
         ground_y: 0.0,
         bounds: [0.0, 20.0, 0.0, 18.0],
         obstacles: vec![Circle {
@@ -128,6 +129,7 @@ fn recoverability_flags_a_dive_the_fixed_limits_miss() {
     )
     .unwrap();
     let free = SafetyContext {
+        legs_crash: false,
         obstacles: vec![],
         ..ctx()
     };

@@ -73,6 +73,7 @@ fn allocation_sizes_are_checked_before_allocating() {
 #[test]
 fn context_with_negative_radius_or_disordered_bounds_is_refused() {
     let mut ctx = SafetyContext {
+        legs_crash: false,
         ground_y: 1.0,
         bounds: [0.0, 40.0, 0.0, 20.0],
         obstacles: vec![Circle {

@@ -12,6 +12,7 @@ use std::sync::Arc;
 
 fn ctx() -> SafetyContext {
     SafetyContext {
+        legs_crash: false,
         ground_y: 0.0,
         bounds: [0.0, 20.0, 0.0, 18.0],
         obstacles: vec![],

@@ -126,6 +126,18 @@ pub fn fill_context<'py>(d: &Bound<'py, PyAny>, ctx: &mut SafetyContext) -> PyRe
             }
         });
     }
+    // Optional: whether a leg's contact is a crash (default False).
+    ctx.legs_crash = match d.get_item(intern!(py, "legs_crash"))? {
+        None => false,
+        Some(v) if v.is_none() => false,
+        Some(v) => v.extract::<bool>().map_err(|_| {
+            bad(
+                "context.legs_crash",
+                "a bool",
+                v.repr().map_or_else(|_| "?".into(), |r| r.to_string()),
+            )
+        })?,
+    };
     let mut all = vec![ctx.ground_y];
     all.extend_from_slice(&ctx.bounds);
     sasc_core::error::ensure_finite("context", &all).py()?;
@@ -291,6 +303,7 @@ impl PySafetyController {
         Ok(PySafetyController {
             inner,
             ctx: SafetyContext {
+                legs_crash: false,
                 ground_y: 0.0,
                 bounds: [0.0; 4],
                 obstacles: Vec::with_capacity(16),

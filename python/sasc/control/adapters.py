@@ -3,7 +3,9 @@ the safety context the autonomy sees.
 
 An adapter is any callable ``adapter(obs, info, env) -> (state, context)`` with
 ``state`` a float64 array ``[x, y, theta, vx, vy, omega]`` (m, rad, s) and
-``context`` a dict ``{"ground_y": float, "bounds": (4,), "obstacles": (k, 5)}``.
+``context`` a dict ``{"ground_y": float, "bounds": (4,), "obstacles": (k, 5)}`` and
+optionally ``"legs_crash": bool`` (default False: whether a leg's touch is a crash in
+that world; the recoverability check and the ground barrier keep the feet clear then).
 """
 
 from __future__ import annotations

@@ -269,11 +269,13 @@ class ObstacleLunarLander(ll.LunarLander):
         return float(d.min())
 
     def safety_context(self, obstacles: np.ndarray | None = None) -> dict[str, Any]:
-        """What the safety autonomy sees: ground, screen edges, obstacles."""
+        """What the safety autonomy sees: ground, screen edges, obstacles, and that a
+        leg touching anything is a crash here."""
         return {
             "ground_y": GROUND_Y,
             "bounds": np.array([0.0, WORLD_W, 0.0, WORLD_H]),
             "obstacles": self.obstacles() if obstacles is None else obstacles,
+            "legs_crash": True,
         }
 
     def _info(self, outcome: str | None) -> dict[str, Any]:
