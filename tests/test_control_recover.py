@@ -104,3 +104,27 @@ def test_the_autonomy_steps_out_of_a_crossing_obstacles_path():
         obstacle = obstacle + np.array([[-3.7 * 0.02, 0.0, 0.0, 0.0, 0.0]])
         closest = min(closest, np.hypot(*(x[:2] - obstacle[0, :2])) - obstacle[0, 2])
     assert closest > 1.2  # the hull reaches 1.21 m from the centre
+
+
+def test_a_landed_lander_tilted_within_the_landing_limit_stays_allowed(ctrl):
+    # Tilted 0.2 rad with the lower foot (0.985, -0.71 from the centre) on the ground:
+    # the lowest hull corner is 0.36 m up, clear of recover_margin; a hull corner
+    # within the margin (the same tilt 0.3 m lower) is not.
+    x = np.array([20.0, 1.0 + 0.90, 0.2, 0.0, 0.0, 0.0])
+    assert ctrl.decide(x, FREE, [0.2, 0.0])["mode"] != "replaced"
+    x_low = np.array([20.0, 1.0 + 0.60, 0.2, 0.0, 0.0, 0.0])
+    assert ctrl.decide(x_low, FREE, [0.2, 0.0])["reason"] == "unrecoverable_ground"
+
+
+def test_the_box2d_adapter_reads_the_centre_of_mass():
+    # BODY_POINTS are about the centre of mass; Box2D's `position` is the body origin.
+    import gymnasium as gym
+    from sasc.control.adapters import box2d_lander_adapter
+
+    env = gym.make("LunarLanderContinuous-v3")
+    obs, info = env.reset(seed=0)
+    state, _ = box2d_lander_adapter(obs, info, env)
+    lander = env.unwrapped.lander
+    np.testing.assert_allclose(state[:2], tuple(lander.worldCenter))
+    assert abs(lander.worldCenter[1] - lander.position[1]) > 0.05  # they differ
+    env.close()

@@ -24,8 +24,10 @@ BOX2D_SCALE = 30.0
 BOX2D_W = 600 / BOX2D_SCALE  # world width, m
 BOX2D_H = 400 / BOX2D_SCALE  # viewport height, m
 BOX2D_DT = 1.0 / 50.0
-#: Half-width of the window of terrain under the lander taken as "ground" (m).
-BOX2D_GROUND_WINDOW = 2.0
+#: Half-width of the window of terrain under the lander taken as "ground" (m): the
+#: feet's span (+-0.985 m). A 2 m window took a hill beside the pad for the ground
+#: under a landed lander and forbade 2 of 3 of the heuristic pilot's landings.
+BOX2D_GROUND_WINDOW = 1.0
 
 
 def _no_obstacles() -> np.ndarray:
@@ -35,9 +37,9 @@ def _no_obstacles() -> np.ndarray:
 def box2d_lander_adapter(obs: Any, info: dict, env: Any) -> tuple[np.ndarray, dict]:
     """Adapter for Gymnasium's ``LunarLanderContinuous-v3`` (Box2D).
 
-    Reads the hull body directly (``env.unwrapped.lander``), so the state is
-    exact. The terrain is bumpy: ``ground_y`` is the highest terrain point
-    within +-2 m of the lander. World edges: x in [0, 20] (leaving them ends
+    Reads the hull body directly (``env.unwrapped.lander``): its centre of mass
+    and velocity, so the state is exact. The terrain is bumpy: ``ground_y`` is the highest terrain point
+    within +-1 m (the feet's span) of the lander. World edges: x in [0, 20] (leaving them ends
     the episode), y in [0, 13.33 + 8] (Gymnasium has no top edge and starts
     near the top moving up, so the ceiling is set well above); no obstacles.
 
@@ -55,7 +57,10 @@ def box2d_lander_adapter(obs: Any, info: dict, env: Any) -> tuple[np.ndarray, di
         raise ValueError(
             "env: expected Gymnasium's Box2D LunarLander (no `lander` body; reset first)"
         )
-    p, v = lander.position, lander.linearVelocity
+    # The centre of mass, as the sasc state and `cost::BODY_POINTS` use it (Box2D's
+    # linearVelocity is already the centre of mass's; `position` is the body
+    # origin, 0.10 m below it for this hull).
+    p, v = lander.worldCenter, lander.linearVelocity
     state = np.array([p[0], p[1], lander.angle, v[0], v[1], lander.angularVelocity], dtype=float)
     ground = u.helipad_y
     for poly in getattr(u, "sky_polys", []):
