@@ -38,10 +38,11 @@ def box2d_lander_adapter(obs: Any, info: dict, env: Any) -> tuple[np.ndarray, di
     """Adapter for Gymnasium's ``LunarLanderContinuous-v3`` (Box2D).
 
     Reads the hull body directly (``env.unwrapped.lander``): its centre of mass
-    and velocity, so the state is exact. The terrain is bumpy: ``ground_y`` is the highest terrain point
-    within +-1 m (the feet's span) of the lander. World edges: x in [0, 20] (leaving them ends
-    the episode), y in [0, 13.33 + 8] (Gymnasium has no top edge and starts
-    near the top moving up, so the ceiling is set well above); no obstacles.
+    and velocity, so the state is exact. The terrain is bumpy: ``ground_y`` is the
+    highest terrain point within +-1 m (the feet's span) of the lander. World edges:
+    x in [0, 20] (leaving them ends the episode), y in [0, 13.33 + 8] (Gymnasium has
+    no top edge and starts near the top moving up, so the ceiling is set well above);
+    no obstacles.
 
     Args:
         obs: the observation (unused; the body is read instead).
