@@ -128,3 +128,17 @@ def test_the_box2d_adapter_reads_the_centre_of_mass():
     np.testing.assert_allclose(state[:2], tuple(lander.worldCenter))
     assert abs(lander.worldCenter[1] - lander.position[1]) > 0.05  # they differ
     env.close()
+
+
+def test_the_look_ahead_leaves_static_obstacles_to_recoverability():
+    # Flying at 2 m/s towards a static obstacle 2.4 m ahead: with the input held for
+    # 1 s the look-ahead would touch it, but the backup can still stop in time.
+    ctx = {**FREE, "obstacles": np.array([[24.0, 10.0, 1.0, 0.0, 0.0]])}
+    x = np.array([20.0, 10.0, 0.0, 2.0, 0.0, 0.0])
+    old = SafetyController(default_model("open"), recover=None)
+    assert old.decide(x, ctx, [0.2, 0.0])["reason"] == "predicted_obstacle"
+    new = SafetyController(default_model("open"))
+    assert new.decide(x, ctx, [0.2, 0.0])["reason"] != "predicted_obstacle"
+    # a moving one at the same place is still looked ahead for
+    moving = {**FREE, "obstacles": np.array([[24.0, 10.0, 1.0, -0.5, 0.0]])}
+    assert new.decide(x, moving, [0.2, 0.0])["reason"] == "predicted_obstacle"

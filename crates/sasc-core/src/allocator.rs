@@ -167,7 +167,8 @@ pub struct UnsafePredicate {
     pub lookahead: f64,
     /// Look-ahead (s) for the obstacle limits only (obstacles move during it);
     /// a dodge of a crossing obstacle takes about a second, longer than is
-    /// useful for the ground/edge/tilt limits with the input held.
+    /// useful for the ground/edge/tilt limits with the input held. With
+    /// [`Self::recover`] on, it checks moving obstacles only.
     pub obstacle_lookahead: f64,
     /// Recoverability (a backup-controller safety filter, in the spirit of
     /// Wabersich & Zeilinger's predictive safety filter and Gurriet & Ames'
@@ -270,7 +271,8 @@ impl UnsafePredicate {
     }
 
     /// Obstacle limits of `x` at time offset `t` (obstacles moved by `t`);
-    /// `sc` = (sin, cos) of x's theta.
+    /// `sc` = (sin, cos) of x's theta. `moving_only`: skip static obstacles
+    /// (the look-ahead: static ones are left to the recoverability check).
     #[inline]
     fn check_obstacles(
         &self,
@@ -278,6 +280,7 @@ impl UnsafePredicate {
         sc: (f64, f64),
         t: f64,
         ctx: &SafetyContext,
+        moving_only: bool,
     ) -> Option<Reason> {
         if let Some(d) = self.obstacle_distance {
             if let Some((_, c)) = ctx.nearest_obstacle([x[0], x[1]], t) {
@@ -288,6 +291,9 @@ impl UnsafePredicate {
         }
         if let Some(d) = self.obstacle_clearance {
             for c in &ctx.obstacles {
+                if moving_only && c.velocity == [0.0, 0.0] {
+                    continue;
+                }
                 // The outline is within HULL_EXTENT of the centre: skip far
                 // obstacles (squared centre distance, no square root).
                 let reach = c.radius + HULL_EXTENT + d;
@@ -307,7 +313,7 @@ impl UnsafePredicate {
     /// Static check of `x` at time offset `t` (obstacles moved by `t`).
     #[inline]
     pub fn check_static(&self, x: &State, t: f64, ctx: &SafetyContext) -> Option<Reason> {
-        if let Some(r) = self.check_obstacles(x, x[2].sin_cos(), t, ctx) {
+        if let Some(r) = self.check_obstacles(x, x[2].sin_cos(), t, ctx, false) {
             return Some(r);
         }
         self.check_body(x, ctx)
@@ -341,6 +347,15 @@ impl UnsafePredicate {
         None
     }
 
+    /// Whether the obstacle look-ahead skips static obstacles: when the
+    /// recoverability check runs, it judges them (the look-ahead with the
+    /// input held took narrow gaps away from the operator); crossing
+    /// obstacles stay in the look-ahead.
+    #[inline]
+    fn moving_lookahead(&self) -> bool {
+        self.recover.is_some()
+    }
+
     /// Full check: static now, then along the look-ahead with `u_h` held.
     pub fn check(
         &self,
@@ -356,7 +371,12 @@ impl UnsafePredicate {
         let dt = model.dt();
         let body_steps = (self.lookahead / dt).round() as usize;
         let obstacles = self.obstacle_distance.is_some() || self.obstacle_clearance.is_some();
-        let obst_steps = if obstacles && !ctx.obstacles.is_empty() {
+        let relevant = if self.moving_lookahead() {
+            ctx.obstacles.iter().any(|c| c.velocity != [0.0, 0.0])
+        } else {
+            !ctx.obstacles.is_empty()
+        };
+        let obst_steps = if obstacles && relevant {
             (self.obstacle_lookahead / dt).round() as usize
         } else {
             0
@@ -373,7 +393,7 @@ impl UnsafePredicate {
             sc = xk[2].sin_cos();
             let t = k as f64 * dt;
             if k <= obst_steps {
-                if let Some(r) = self.check_obstacles(&xk, sc, t, ctx) {
+                if let Some(r) = self.check_obstacles(&xk, sc, t, ctx, self.moving_lookahead()) {
                     return Some(r.predicted());
                 }
             }
