@@ -16,14 +16,18 @@ Prints microseconds per state and the ratios.
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
 from sasc.imitation import TrainConfig, load_demonstrations, train_policy
 from sasc.imitation.export import to_rust
-from sasc.imitation.synthetic import write_run
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))  # the fixtures
+from synthetic_demos import write_run  # noqa: E402
 
 
 def per_call(fn, items, repeat: int = 3) -> float:

@@ -26,7 +26,7 @@ import sasc
 from sasc.study import storage as st
 from sasc.study.runner import run_study, study_config
 
-SYNTH = "sasc.study.synthetic:synthetic_trial"
+SYNTH = "synthetic_study:synthetic_trial"
 N_TRIALS = 16
 DEV_SEED = 13  # development seed (< 100): the kill schedule
 N_KILLS = 3

@@ -210,7 +210,7 @@ def run_files(tmp_path_factory):
     run = tmp_path_factory.mktemp("run")
     cfg = study_config(
         n_participants=2, trials_per_cell=1, envs=("open",),
-        trial_fn="sasc.study.synthetic:synthetic_trial",
+        trial_fn="synthetic_study:synthetic_trial",
     )  # fmt: skip
     run_study(run, cfg, executor="serial", progress=False)
     model = default_model("open").to_json().encode()

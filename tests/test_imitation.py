@@ -20,8 +20,8 @@ from sasc.imitation import (
 from sasc.imitation.dataset import from_trajectories
 from sasc.imitation.export import export_mlp, load_mlp, to_rust
 from sasc.imitation.policy import BCNet
-from sasc.imitation.synthetic import write_run
 from sasc.imitation.train import accuracy, split_by_trajectory
+from synthetic_demos import write_run
 
 FAST = dict(epochs=40, lr=3e-3, batch_size=128, patience=10)
 

@@ -79,7 +79,7 @@ def small_policy():
     import tempfile
 
     from sasc.imitation import TrainConfig, load_demonstrations, train_policy
-    from sasc.imitation.synthetic import write_run
+    from synthetic_demos import write_run
 
     with tempfile.TemporaryDirectory() as d:
         demos = load_demonstrations(write_run(d, trials=3, steps=60))
@@ -119,7 +119,7 @@ def test_cli_train_writes_policy_files(tmp_path):
     from sasc.cli import main
     from sasc.imitation import ILPolicy
     from sasc.imitation.export import load_mlp
-    from sasc.imitation.synthetic import write_run
+    from synthetic_demos import write_run
 
     run = write_run(tmp_path / "run", trials=3, steps=50)
     assert main(["il", "train", str(run), "--epochs", "3", "--seed", "1", "--quiet"]) == 0
@@ -141,7 +141,7 @@ def test_evaluate_run_writes_summary_and_figures(small_policy, tmp_path):
     pytest.importorskip("sasc.control")
     from sasc.imitation.evaluate import evaluate_run
     from sasc.imitation.export import export_mlp
-    from sasc.imitation.synthetic import write_run
+    from synthetic_demos import write_run
 
     run = write_run(tmp_path / "run", trials=2, steps=40)
     small_policy.save(run / "il" / "policy-open")

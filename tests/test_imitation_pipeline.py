@@ -48,7 +48,7 @@ def test_fresh_start_seeds_are_seeded_and_avoid_the_runs_seeds():
 
 def test_demonstration_starts_cycle_the_demonstrations_seeds(tmp_path):
     from sasc.imitation import load_demonstrations
-    from sasc.imitation.synthetic import write_run
+    from synthetic_demos import write_run
 
     demos = load_demonstrations(write_run(tmp_path / "run", trials=2, steps=30))
     seeds = [t.seed for t in demos.trajectories]
@@ -58,8 +58,8 @@ def test_demonstration_starts_cycle_the_demonstrations_seeds(tmp_path):
 
 def test_per_env_training_removes_a_stale_policy(tmp_path):
     from sasc.imitation.pipeline import policy_stem, train_run
-    from sasc.imitation.synthetic import write_run
     from sasc.imitation.train import TrainConfig
+    from synthetic_demos import write_run
 
     run = write_run(tmp_path / "run", trials=2, steps=40)
     stale = policy_stem(run, "moving").with_suffix(".mlp.json")

@@ -11,7 +11,7 @@ from sasc.errors import InvalidArgumentError
 from sasc.study import load_trials, storage
 from sasc.study.runner import run_study, study_config
 
-SYNTH = "sasc.study.synthetic:synthetic_trial"
+SYNTH = "synthetic_study:synthetic_trial"
 
 
 @pytest.fixture(scope="module")

@@ -19,7 +19,7 @@ def test_help_lists_study(capsys):
 
 def test_run_then_report_then_resume(tmp_path, capsys):
     args = ["study", "run", "--out", str(tmp_path), "--participants", "2", "--trials", "1",
-            "--envs", "open", "--trial-fn", "sasc.study.synthetic:synthetic_trial",
+            "--envs", "open", "--trial-fn", "synthetic_study:synthetic_trial",
             "--workers", "1", "--no-progress"]  # fmt: skip
     assert main(args) == 0
     out = capsys.readouterr().out

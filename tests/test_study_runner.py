@@ -1,7 +1,7 @@
 """Runner bookkeeping (not flight): reproducibility, resume after a real kill, refusals.
 
-Uses :func:`sasc.study.synthetic.synthetic_trial`, a deterministic trial function that
-draws outcomes from the trial seed and a practice-count operator state.
+Uses ``synthetic_study.synthetic_trial`` (tests/synthetic_study.py), a deterministic
+trial function that draws outcomes from the trial seed and a practice-count operator state.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import sasc
 from sasc.study import storage as st
 from sasc.study.runner import TrialFunctionError, run_study, study_config
 
-SYNTH = "sasc.study.synthetic:synthetic_trial"
+SYNTH = "synthetic_study:synthetic_trial"
 
 
 def _config(**kw):
@@ -48,7 +48,7 @@ def failing_trial(spec, state, config):
     """A trial function that fails on one trial."""
     if spec.position == 1:
         raise RuntimeError("boom")
-    from sasc.study.synthetic import synthetic_trial
+    from synthetic_study import synthetic_trial
 
     return synthetic_trial(spec, state, config)
 

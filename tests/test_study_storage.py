@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from sasc.errors import InvalidArgumentError
 from sasc.study import storage as st
 from sasc.study.protocol import build_protocol
 
@@ -32,18 +33,37 @@ def _traj(n=4, k=1):
 
 
 def test_trial_metrics_by_hand():
-    m = st.trial_metrics(_traj(), "success")
+    m = st.trial_metrics(_traj(), "success", clearance=[3.0, 1.5])
     assert set(m) == set(st.RECORD_COLUMNS)
     assert m["success"] == 1 and m["n_steps"] == 4
     assert m["path_length"] == pytest.approx(10.0)  # 5 + 0 + 0 + 5
     assert m["trial_time"] == pytest.approx(2.0)
     assert m["final_speed"] == pytest.approx(5.0)
     assert m["final_heading_deg"] == pytest.approx(160.0)
-    # Nearest approach to the circle at (10, 0), r = 2: from (3, 4), sqrt(49 + 16) - 2.
-    assert m["min_clearance"] == pytest.approx(math.hypot(7, 4) - 2.0)
+    assert m["min_clearance"] == 1.5  # the env's per-step clearance, as given
     assert (m["frac_accepted"], m["frac_blocked"], m["frac_replaced"]) == (0.25, 0.25, 0.5)
-    assert st.trial_metrics(_traj(), "crash_ground", clearance=[3.0, 1.5])["min_clearance"] == 1.5
-    assert st.trial_metrics(_traj(), "crash_ground")["success"] == 0
+    assert st.trial_metrics(_traj(), "crash_ground", clearance=[3.0])["success"] == 0
+    # With obstacles the clearance cannot be recomputed from the stored hull centre.
+    with pytest.raises(InvalidArgumentError, match="clearance"):
+        st.trial_metrics(_traj(), "success")
+    with pytest.raises(InvalidArgumentError, match="NaN"):
+        st.trial_metrics(_traj(), "success", clearance=[np.nan])
+
+
+def test_min_clearance_is_the_envs_from_the_hull_outline():
+    # The study's figure is the core's per-step clearance (hull outline to surface),
+    # below the hull centre's distance to the surface by at least the hull's half-size.
+    from sasc.operators import SimulatedOperator, make_participant
+    from sasc.operators.trial import fly_layout, trial_core
+
+    core = trial_core("passage")
+    _, traj = fly_layout(core, SimulatedOperator(make_participant(0, 0)), 3, 8.0)
+    clearance = traj.pop("clearance")
+    m = st.trial_metrics(traj, "timeout", clearance=clearance)
+    assert m["min_clearance"] == float(clearance.min())
+    obs, pos = traj["obstacles"], traj["states"][:, None, :2]
+    centre = np.nanmin(np.hypot(*(pos - obs[:, :, :2]).transpose(2, 0, 1)) - obs[:, :, 2])
+    assert m["min_clearance"] < centre
 
 
 def test_no_obstacles_and_no_steps():
@@ -76,7 +96,7 @@ def test_bad_trajectory_is_rejected(key, value, match):
 
 
 def _row(spec, traj):
-    return {**spec.to_dict(), **st.trial_metrics(traj, "success")}
+    return {**spec.to_dict(), **st.trial_metrics(traj, "success", clearance=[1.0])}
 
 
 def test_store_load_iter_roundtrip(tmp_path):

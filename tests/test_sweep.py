@@ -11,7 +11,7 @@ from sasc.errors import InvalidArgumentError
 from sasc.study.storage import load_trials
 from sasc.study.sweep import findings, run_sweep, seed_dir, summarise
 
-SYNTH = "sasc.study.synthetic:synthetic_trial"
+SYNTH = "synthetic_study:synthetic_trial"
 SMALL = {"n_participants": 4, "trials_per_cell": 2, "trial_fn": SYNTH, "workers": 1}
 
 

@@ -3,34 +3,32 @@
 Layout of one run directory::
 
     config.json                  the study configuration (protocol + trial function)
-    trials.csv                   one row per finished trial, columns TRIAL_COLUMNS
+    trials.csv                   one row per finished trial (:mod:`sasc.study.table`)
     trajectories/<trial_id>.npz  t, states, u_h, u_a, u, mode, obstacles
-                                 (+ rewards, terminations, truncations)
+                                 (+ rewards, terminations, truncations;
+                                 :mod:`sasc.study.trajectory`)
     operators/<pNN>.json         operator learning state after its last stored trial
 
-Crash safety: every file is written to a temp file in the same directory and moved
-into place with ``os.replace``, so a killed process never leaves a torn file. A trial
-row is appended to ``trials.csv`` with one ``write`` call followed by ``fsync``; a
-torn last line (no newline) is ignored by readers and cut off by :func:`repair_run`.
-The config and rewritten ``trials.csv`` are also fsynced (file and directory). The
-per-trial trajectory and operator files are not fsynced themselves (five fsyncs per
-trial were most of the study's bookkeeping): the one fsync per trial is the row's,
-which on a journaling filesystem (ext4 ``data=ordered``, XFS) also commits the
-renames before it; a kill loses at most the trials in flight. A trial is *done* only once its
-row is in ``trials.csv`` and its trajectory file exists. Per trial the order of
-writes is trajectory, operator state, row. Because the operator file is written
-before the row, it keeps the state after the newest trial *and* the state before it
-(``previous``), so a kill between the two writes still resumes exactly.
+Crash safety: every file is replaced atomically (:mod:`sasc.study.files`). The config
+and rewritten ``trials.csv`` are also fsynced (file and directory). The per-trial
+trajectory and operator files are not fsynced themselves (five fsyncs per trial were
+most of the study's bookkeeping): the one fsync per trial is the row's, which on a
+journaling filesystem (ext4 ``data=ordered``, XFS) also commits the renames before it;
+a kill loses at most the trials in flight. Per trial the order of writes is
+trajectory, operator state, row. Because the operator file is written before the row,
+it keeps the state after the newest trial *and* the state before it (``previous``), so
+a kill between the two writes still resumes exactly.
+
+This module is the run directory; it re-exports the names of its parts (file I/O,
+the trial table, the trajectory contract, and :func:`~sasc.analysis.metrics.trial_metrics`)
+so that ``sasc.study.storage.X`` keeps working for each of them.
 """
 
 from __future__ import annotations
 
 import contextlib
-import io
 import json
-import math
 import os
-import tempfile
 import zipfile
 import zlib
 from collections.abc import Callable, Iterator
@@ -38,187 +36,48 @@ from pathlib import Path
 
 import numpy as np
 
-from sasc.errors import InvalidArgumentError, SascError
+from sasc.analysis.metrics import trial_metrics
+from sasc.errors import InvalidArgumentError
+from sasc.study.files import (
+    ConfigMismatchError,
+    CorruptFileError,
+    RunLockedError,
+    StorageError,
+    atomic_save_npz,
+    atomic_write_bytes,
+    atomic_write_json,
+    encode_npz,
+    read_json,
+    run_lock,
+)
 from sasc.study.protocol import participant_key
-
-#: Columns of ``trials.csv`` in order.
-TRIAL_COLUMNS: tuple[str, ...] = (
-    "trial_id",
-    "participant",
-    "group",
-    "env",
-    "paradigm",
-    "block",
-    "trial",
-    "position",
-    "seed",
-    "outcome",
-    "success",
-    "path_length",
-    "trial_time",
-    "final_speed",
-    "final_heading_deg",
-    "min_clearance",
-    "frac_accepted",
-    "frac_blocked",
-    "frac_replaced",
-    "n_steps",
+from sasc.study.table import (
+    RECORD_COLUMNS,
+    SPEC_COLUMNS,
+    TRIAL_COLUMNS,
+    TRIALS_FILE,
+    append_row,
+    format_row,
+    load_trials,
+    repair_run,
+    rewrite_trials_sorted,
 )
-#: Columns that come from the :class:`~sasc.study.protocol.TrialSpec`.
-SPEC_COLUMNS: tuple[str, ...] = TRIAL_COLUMNS[:9]
-#: Columns a trial function must return in its record.
-RECORD_COLUMNS: tuple[str, ...] = TRIAL_COLUMNS[9:]
-
-_INT_COLUMNS = frozenset(
-    {"participant", "block", "trial", "position", "seed", "success", "n_steps"}
+from sasc.study.trajectory import (
+    MODE_ACCEPTED,
+    MODE_BLOCKED,
+    MODE_REPLACED,
+    STEP_KEYS,
+    TRAJ_DIR,
+    TRAJECTORY_KEYS,
+    has_step_arrays,
+    trajectory_path,
+    validate_trajectory,
 )
-_STR_COLUMNS = frozenset({"trial_id", "group", "env", "paradigm", "outcome"})
-_FLOAT_COLUMNS = frozenset(TRIAL_COLUMNS) - _INT_COLUMNS - _STR_COLUMNS
-
-#: Arrays of a trajectory file.
-TRAJECTORY_KEYS: tuple[str, ...] = ("t", "states", "u_h", "u_a", "u", "mode", "obstacles")
-#: Per-step arrays (T,) that trajectory files written since they were added hold, with
-#: their dtypes: the env's reward, and whether the step ended the episode with an
-#: outcome (terminated) or by the time limit (truncated). Older files lack them.
-STEP_KEYS: dict[str, type] = {
-    "rewards": np.float64,
-    "terminations": np.bool_,
-    "truncations": np.bool_,
-}
-#: Codes of the ``mode`` array (same as the Rust ``Mode``).
-MODE_ACCEPTED, MODE_BLOCKED, MODE_REPLACED = 0, 1, 2
 
 CONFIG_FILE = "config.json"
-TRIALS_FILE = "trials.csv"
-TRAJ_DIR = "trajectories"
 OPERATORS_DIR = "operators"
 #: Keys of ``config.json`` that describe the machine, not the study (not compared on resume).
 CONFIG_METADATA_KEYS = frozenset({"created_with"})
-
-
-class ConfigMismatchError(SascError, ValueError):
-    """A run directory holds a study with a different configuration."""
-
-
-class StorageError(SascError, RuntimeError):
-    """A run directory is inconsistent (e.g. a trial stored out of sequence)."""
-
-
-class CorruptFileError(StorageError, ValueError):
-    """A file of a run directory cannot be read (truncated, not UTF-8, not JSON, ...).
-
-    The message names the file and what is wrong with it; ``path`` holds the file.
-    """
-
-    def __init__(self, path: str | os.PathLike, problem: str) -> None:
-        super().__init__(f"{path}: {problem}")
-        self.path = Path(path)
-
-
-class RunLockedError(StorageError):
-    """Another live process is writing the run directory (``pid`` holds its pid)."""
-
-    def __init__(self, path: Path, pid: int | None) -> None:
-        who = f"process {pid}" if pid is not None else "another process"
-        super().__init__(
-            f"{path.parent} is in use by {who} (lock file {path}); wait for it to finish "
-            "or stop it, then run again (the run resumes where it stopped)"
-        )
-        self.pid = pid
-
-
-def read_json(path: str | os.PathLike, what: str):
-    """Parse the JSON file ``path``; every failure names the file (``what`` says what it is).
-
-    Raises:
-        FileNotFoundError: if the file is missing.
-        CorruptFileError: if it is not UTF-8 or not valid JSON (e.g. truncated).
-    """
-    path = Path(path)
-    data = path.read_bytes()
-    try:
-        return json.loads(data.decode("utf-8"))
-    except UnicodeDecodeError as e:
-        raise CorruptFileError(path, f"{what} is not UTF-8 text ({e})") from None
-    except json.JSONDecodeError as e:
-        hint = " (the file is empty)" if not data.strip() else ""
-        raise CorruptFileError(
-            path, f"{what} is not valid JSON{hint}: {e.msg} at line {e.lineno} column {e.colno}"
-        ) from None
-
-
-# ----------------------------------------------------------------------------- atomic writes
-
-
-def atomic_write_bytes(path: str | os.PathLike, data: bytes, *, durable: bool = True) -> None:
-    """Write ``data`` to ``path`` atomically (temp file in the same dir, replace).
-
-    Args:
-        path: destination file.
-        data: the file's full content.
-        durable: fsync the file before and its directory after the rename (default);
-            ``False`` keeps only the atomicity (a killed process leaves the old file
-            or the new one), for files a later fsync in the same sequence covers.
-    """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            if durable:
-                f.flush()
-                os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-    if durable:
-        _fsync_dir(path.parent)
-
-
-def _fsync_dir(directory: Path) -> None:
-    # Makes the rename itself durable; not supported on every platform.
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def atomic_write_json(path: str | os.PathLike, obj, *, durable: bool = True) -> None:
-    """Write ``obj`` as pretty JSON to ``path`` atomically (see :func:`atomic_write_bytes`)."""
-    text = json.dumps(obj, indent=2, sort_keys=True, allow_nan=True) + "\n"
-    atomic_write_bytes(path, text.encode(), durable=durable)
-
-
-def encode_npz(arrays: dict[str, np.ndarray]) -> bytes:
-    """The bytes of a compressed ``.npz`` file holding ``arrays``.
-
-    The layout of ``np.savez_compressed`` (one ``<key>.npy`` deflated member per
-    array) at zlib level 1: ~2x faster to write than the default level 6 (which took
-    ~10 ms per study trial, more than flying a short one) for files ~5% larger, and
-    ~6x smaller than uncompressed. Separate from writing so that a worker process can
-    encode and the parent only writes (the study runner does this).
-    """
-    buf = io.BytesIO()
-    with zipfile.ZipFile(
-        buf, mode="w", compression=zipfile.ZIP_DEFLATED, allowZip64=True, compresslevel=1
-    ) as zf:
-        for key, val in arrays.items():
-            with zf.open(key + ".npy", "w", force_zip64=True) as f:
-                np.lib.format.write_array(f, np.asanyarray(val), allow_pickle=False)
-    return buf.getvalue()
-
-
-def atomic_save_npz(path: str | os.PathLike, arrays: dict[str, np.ndarray]) -> None:
-    """Save arrays to an ``.npz`` file atomically (see :func:`encode_npz`)."""
-    atomic_write_bytes(path, encode_npz(arrays))
 
 
 class EncodedTrajectory:
@@ -245,44 +104,6 @@ def encode_trajectory(traj: dict) -> EncodedTrajectory:
     """
     arrays = validate_trajectory(traj)
     return EncodedTrajectory(encode_npz(arrays), int(arrays["mode"].shape[0]))
-
-
-# ----------------------------------------------------------------------------- writer lock
-
-LOCK_FILE = ".lock"
-
-
-@contextlib.contextmanager
-def run_lock(run_dir: str | os.PathLike) -> Iterator[Path]:
-    """Hold the run directory's writer lock (``run_dir/.lock``) for the ``with`` block.
-
-    The lock is an ``flock`` on the lock file, which also records the holder's pid: a
-    second writer is refused with :class:`RunLockedError` naming that pid, and the lock
-    of a killed process is released by the kernel, so the next run takes it over.
-
-    Raises:
-        RunLockedError: if another live process holds the lock.
-    """
-    import fcntl  # noqa: PLC0415 - POSIX only; the study runs on Linux and macOS
-
-    run_dir = Path(run_dir)
-    run_dir.mkdir(parents=True, exist_ok=True)
-    path = run_dir / LOCK_FILE
-    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            text = os.pread(fd, 64, 0).decode("ascii", "replace").strip()
-            raise RunLockedError(path, int(text) if text.isdigit() else None) from None
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
-        try:
-            yield path
-        finally:
-            os.ftruncate(fd, 0)  # no stale pid for readers; the flock goes with the fd
-    finally:
-        os.close(fd)
 
 
 def remove_stale_temp_files(run_dir: str | os.PathLike) -> int:
@@ -363,294 +184,7 @@ def load_config(run_dir: str | os.PathLike) -> dict:
     return config
 
 
-# ----------------------------------------------------------------------------- rows
-
-
-def _format_value(column: str, value) -> str:
-    if column in _STR_COLUMNS:
-        s = str(value)
-        if any(c in s for c in ',\n\r"'):
-            raise InvalidArgumentError(
-                f'column {column!r}: value {s!r} must not contain , " or newlines'
-            )
-        return s
-    if column in _INT_COLUMNS:
-        if isinstance(value, (bool, np.bool_)):
-            return str(int(value))
-        if isinstance(value, (float, np.floating)) and not float(value).is_integer():
-            raise InvalidArgumentError(f"column {column!r} must be an integer, got {value!r}")
-        return str(int(value))
-    v = float(value)
-    return repr(v)  # repr round-trips exactly: same run, same bytes
-
-
-def _parse_value(column: str, text: str):
-    if column in _STR_COLUMNS:
-        return text
-    if column in _INT_COLUMNS:
-        return int(text)
-    return float(text)
-
-
-def format_row(row: dict) -> str:
-    """One ``trials.csv`` line (with newline) for ``row``; checks the columns.
-
-    Raises:
-        InvalidArgumentError: if a column is missing or unknown, or a value is invalid.
-    """
-    missing = [c for c in TRIAL_COLUMNS if c not in row]
-    extra = [c for c in row if c not in TRIAL_COLUMNS]
-    if missing or extra:
-        raise InvalidArgumentError(
-            f"trial row: missing columns {missing}, unknown columns {extra}; "
-            f"expected exactly {list(TRIAL_COLUMNS)}"
-        )
-    return ",".join(_format_value(c, row[c]) for c in TRIAL_COLUMNS) + "\n"
-
-
-def _header() -> str:
-    return ",".join(TRIAL_COLUMNS) + "\n"
-
-
-def _column_parsers() -> tuple:
-    return tuple(
-        str if c in _STR_COLUMNS else int if c in _INT_COLUMNS else float for c in TRIAL_COLUMNS
-    )
-
-
-_PARSERS = _column_parsers()  # _parse_value of each column, looked up once
-
-
-def _parse_line(path: Path, n: int, line: str) -> dict:
-    fields = line.split(",")
-    if len(fields) != len(TRIAL_COLUMNS):
-        raise CorruptFileError(
-            path, f"line {n}: {len(fields)} fields, expected {len(TRIAL_COLUMNS)}"
-        )
-    try:
-        values = [f(v) for f, v in zip(_PARSERS, fields, strict=True)]
-    except ValueError as e:
-        raise CorruptFileError(path, f"line {n}: {e}") from None
-    return dict(zip(TRIAL_COLUMNS, values, strict=True))
-
-
-def _read_rows(path: Path) -> tuple[list[dict], int, bool]:
-    """Complete rows of a trials file, the byte length of the complete part, and
-    whether the file lacks its header (empty, or rows without the header line)."""
-    if not path.exists():
-        return [], 0, False
-    data = path.read_bytes()
-    end = data.rfind(b"\n") + 1  # a torn last line (no newline) is not a row
-    try:
-        lines = data[:end].decode("utf-8").splitlines()
-    except UnicodeDecodeError as e:
-        raise CorruptFileError(path, f"the trials table is not UTF-8 text ({e})") from None
-    if not lines:
-        return [], end, True
-    start = 1
-    if tuple(lines[0].split(",")) != TRIAL_COLUMNS:
-        try:  # rows without a header (appended to an emptied file): keep them
-            _parse_line(path, 1, lines[0])
-        except CorruptFileError:
-            raise CorruptFileError(
-                path,
-                f"unexpected header {lines[0][:200]!r}; expected {','.join(TRIAL_COLUMNS)!r}",
-            ) from None
-        start = 0
-    rows = [_parse_line(path, n, line) for n, line in enumerate(lines[start:], start=start + 1)]
-    return rows, end, start == 0
-
-
-def _stored_trajectories(run_dir: Path) -> set[str]:
-    """Trial ids with a trajectory file (one directory listing, not a stat per row)."""
-    try:
-        names = os.listdir(run_dir / TRAJ_DIR)
-    except FileNotFoundError:
-        return set()
-    return {n[:-4] for n in names if n.endswith(".npz") and not n.startswith(".")}
-
-
-def _write_rows(path: Path, rows: list[dict]) -> None:
-    atomic_write_bytes(path, (_header() + "".join(format_row(r) for r in rows)).encode())
-
-
-def append_row(run_dir: str | os.PathLike, row: dict) -> None:
-    """Append one row to ``trials.csv`` with a single write + fsync.
-
-    Args:
-        run_dir: the run directory.
-        row: a dict with exactly the keys of :data:`TRIAL_COLUMNS`.
-    """
-    path = Path(run_dir) / TRIALS_FILE
-    line = format_row(row).encode()
-    if not path.exists() or path.stat().st_size == 0:  # never append rows without a header
-        atomic_write_bytes(path, _header().encode())
-    with open(path, "ab") as f:
-        f.write(line)
-        f.flush()
-        os.fsync(f.fileno())
-
-
-def load_trials(run_dir: str | os.PathLike) -> list[dict]:
-    """Rows of ``trials.csv`` whose trajectory file exists, as dicts of typed values.
-
-    Args:
-        run_dir: the run directory.
-
-    Returns:
-        One dict per done trial (keys :data:`TRIAL_COLUMNS`), in file order.
-    """
-    run_dir = Path(run_dir)
-    rows, _, _ = _read_rows(run_dir / TRIALS_FILE)
-    if not rows:
-        return rows
-    stored = _stored_trajectories(run_dir)
-    return [r for r in rows if r["trial_id"] in stored]
-
-
-def repair_run(run_dir: str | os.PathLike) -> list[dict]:
-    """Make ``trials.csv`` hold exactly the done trials (for resume).
-
-    Cuts off a torn last line, drops rows without a trajectory file and duplicate
-    rows (first kept), restores a missing header line, then rewrites the file
-    atomically if anything changed.
-
-    Returns:
-        The done rows (as :func:`load_trials`).
-
-    Raises:
-        CorruptFileError: if the table is unreadable, or empty while trajectory files
-            exist (their rows are lost: the run is refused rather than rerun).
-    """
-    run_dir = Path(run_dir)
-    path = run_dir / TRIALS_FILE
-    if not path.exists():
-        return []
-    rows, end, headerless = _read_rows(path)
-    stored = _stored_trajectories(run_dir)
-    if not rows and headerless and stored:
-        raise CorruptFileError(
-            path,
-            f"the trials table has no rows but {len(stored)} trajectory files exist in "
-            f"{run_dir / TRAJ_DIR}: the table was emptied or truncated outside sasc. Restore "
-            "it from a backup, or move the run directory aside to run the study afresh",
-        )
-    kept, seen = [], set()
-    for r in rows:
-        if r["trial_id"] in seen or r["trial_id"] not in stored:
-            continue
-        seen.add(r["trial_id"])
-        kept.append(r)
-    if headerless or len(kept) != len(rows) or end != path.stat().st_size:
-        _write_rows(path, kept)
-    return kept
-
-
-def rewrite_trials_sorted(run_dir: str | os.PathLike, order: list[str]) -> None:
-    """Rewrite ``trials.csv`` with rows in the order of ``order`` (trial ids).
-
-    Rows whose id is not in ``order`` go last in file order. Makes the file independent
-    of the order in which parallel workers finished.
-    """
-    run_dir = Path(run_dir)
-    rows = repair_run(run_dir)
-    rank = {tid: i for i, tid in enumerate(order)}
-    rows.sort(key=lambda r: rank.get(r["trial_id"], len(rank)))
-    _write_rows(run_dir / TRIALS_FILE, rows)
-
-
 # ----------------------------------------------------------------------------- trajectories
-
-
-def trajectory_path(run_dir: str | os.PathLike, trial_id: str) -> Path:
-    """Path of the trajectory file of ``trial_id``."""
-    return Path(run_dir) / TRAJ_DIR / f"{trial_id}.npz"
-
-
-def validate_trajectory(traj: dict) -> dict[str, np.ndarray]:
-    """Check a trajectory dict against the contract and return it as typed arrays.
-
-    Args:
-        traj: dict with ``t`` (T+1,), ``states`` (T+1, 6), ``u_h``/``u_a``/``u`` (T, 2),
-            ``mode`` (T,) in {0, 1, 2}, ``obstacles`` (T+1, K, 5) NaN-padded, and
-            optionally the :data:`STEP_KEYS` (T,): ``rewards``, ``terminations``,
-            ``truncations`` (all three or none). Extra arrays are kept.
-
-    Returns:
-        A new dict of numpy arrays (float64, ``mode`` int8, the flags bool).
-
-    Raises:
-        InvalidArgumentError: naming the array and the expected shape.
-    """
-    if not isinstance(traj, dict):
-        raise InvalidArgumentError(
-            f"trajectory must be a dict of arrays, got {type(traj).__name__}"
-        )
-    missing = [k for k in TRAJECTORY_KEYS if k not in traj]
-    if missing:
-        raise InvalidArgumentError(f"trajectory: missing arrays {missing}")
-    out = {k: np.asarray(v) for k, v in traj.items()}
-    for k in TRAJECTORY_KEYS:
-        if k != "mode":
-            out[k] = np.asarray(out[k], dtype=np.float64)
-    t, states = out["t"], out["states"]
-    if t.ndim != 1 or t.shape[0] < 1:
-        raise InvalidArgumentError(f"trajectory['t'] must have shape (T+1,), got {t.shape}")
-    n = t.shape[0] - 1
-    expect = {"states": (n + 1, 6), "u_h": (n, 2), "u_a": (n, 2), "u": (n, 2)}
-    for k, shape in expect.items():
-        if out[k].shape != shape:
-            raise InvalidArgumentError(
-                f"trajectory[{k!r}] must have shape {shape}, got {out[k].shape}"
-            )
-    if not np.all(np.isfinite(states)) or not np.all(np.isfinite(t)):
-        raise InvalidArgumentError("trajectory: 't' and 'states' must be finite")
-    mode = out["mode"]
-    if mode.shape != (n,):
-        raise InvalidArgumentError(f"trajectory['mode'] must have shape ({n},), got {mode.shape}")
-    if n and (not np.all(np.isin(mode, (0, 1, 2)))):
-        raise InvalidArgumentError(
-            "trajectory['mode'] values must be 0 (accepted), 1 (blocked), 2 (replaced)"
-        )
-    out["mode"] = mode.astype(np.int8)
-    obs = out["obstacles"]
-    if obs.ndim != 3 or obs.shape[0] != n + 1 or obs.shape[2] != 5:
-        raise InvalidArgumentError(
-            f"trajectory['obstacles'] must have shape ({n + 1}, K, 5), got {obs.shape}"
-        )
-    present = [k for k in STEP_KEYS if k in out]
-    if present and len(present) != len(STEP_KEYS):
-        raise InvalidArgumentError(
-            f"trajectory: has {present} but not {[k for k in STEP_KEYS if k not in out]}; "
-            f"the per-step arrays {list(STEP_KEYS)} go together"
-        )
-    for k in present:
-        if out[k].shape != (n,):
-            raise InvalidArgumentError(
-                f"trajectory[{k!r}] must have shape ({n},), got {out[k].shape}"
-            )
-        if STEP_KEYS[k] is np.bool_ and not np.all(np.isin(out[k], (0, 1))):
-            raise InvalidArgumentError(f"trajectory[{k!r}] must hold booleans")
-        out[k] = out[k].astype(STEP_KEYS[k])
-    if present:
-        if not np.all(np.isfinite(out["rewards"])):
-            raise InvalidArgumentError("trajectory['rewards'] must be finite")
-        ends = out["terminations"] | out["truncations"]
-        if (
-            np.any(ends[:-1])
-            or (n and not ends[-1])
-            or np.any(out["terminations"] & ends & out["truncations"])
-        ):
-            raise InvalidArgumentError(
-                "trajectory: exactly the last step must be terminated or truncated (not both)"
-            )
-    return out
-
-
-def has_step_arrays(traj: dict) -> bool:
-    """Whether a loaded trajectory holds the :data:`STEP_KEYS` (files written before
-    they were added do not)."""
-    return all(k in traj for k in STEP_KEYS)
 
 
 def save_trajectory(run_dir: str | os.PathLike, trial_id: str, traj: dict) -> Path:
@@ -811,78 +345,6 @@ def load_operator_state(
     )
 
 
-# ----------------------------------------------------------------------------- metrics
-
-
-def _wrap_angle(theta: float) -> float:
-    return (theta + math.pi) % (2.0 * math.pi) - math.pi
-
-
-def min_clearance_from_obstacles(states: np.ndarray, obstacles: np.ndarray) -> float:
-    """Smallest distance from the hull centre to an obstacle surface over a trajectory.
-
-    Args:
-        states: (T+1, 6) states.
-        obstacles: (T+1, K, 5) rows cx, cy, r, vx, vy, NaN-padded.
-
-    Returns:
-        The minimum of ``|p - c| - r`` over steps and obstacles; ``inf`` if there is no
-        obstacle. (The env's own ``clearance`` measures from the hull outline; pass it to
-        :func:`trial_metrics` when available.)
-    """
-    if obstacles.size == 0:
-        return math.inf
-    d = np.hypot(states[:, None, 0] - obstacles[:, :, 0], states[:, None, 1] - obstacles[:, :, 1])
-    gap = d - obstacles[:, :, 2]
-    gap = gap[np.isfinite(gap)]
-    return float(gap.min()) if gap.size else math.inf
-
-
-def trial_metrics(traj: dict, outcome: str, clearance=None) -> dict:
-    """The metric columns of ``trials.csv`` for one trajectory (computed one way only).
-
-    Args:
-        traj: the trajectory (see :func:`validate_trajectory`).
-        outcome: the trial's outcome string (``"success"`` counts as success).
-        clearance: optional per-step clearance (array, from env ``info["clearance"]``);
-            without it the clearance is computed from ``traj["obstacles"]``.
-
-    Returns:
-        A dict with exactly :data:`RECORD_COLUMNS`: ``outcome``, ``success`` (0/1),
-        ``path_length`` (sum of hull displacements, m), ``trial_time`` (s),
-        ``final_speed`` (|v| at the end, m/s), ``final_heading_deg`` (|theta| at the end,
-        wrapped to [0, 180] degrees), ``min_clearance`` (m, inf without obstacles),
-        ``frac_accepted``/``frac_blocked``/``frac_replaced`` (fractions of steps by
-        shared-control mode; 0 for a trial without steps) and ``n_steps``.
-    """
-    if not isinstance(outcome, str) or not outcome:
-        raise InvalidArgumentError(f"outcome must be a non-empty string, got {outcome!r}")
-    a = validate_trajectory(traj)
-    states, t, mode = a["states"], a["t"], a["mode"]
-    n = int(mode.shape[0])
-    if clearance is not None:
-        c = np.asarray(clearance, dtype=np.float64).ravel()
-        if c.size == 0 or np.any(np.isnan(c)):
-            raise InvalidArgumentError("clearance must be a non-empty array without NaN")
-        min_clear = float(c.min())
-    else:
-        min_clear = min_clearance_from_obstacles(states, a["obstacles"])
-    counts = np.bincount(mode.astype(np.int64), minlength=3) if n else np.zeros(3, dtype=np.int64)
-    return {
-        "outcome": outcome,
-        "success": int(outcome == "success"),
-        "path_length": float(np.sum(np.hypot(np.diff(states[:, 0]), np.diff(states[:, 1])))),
-        "trial_time": float(t[-1] - t[0]),
-        "final_speed": float(math.hypot(states[-1, 3], states[-1, 4])),
-        "final_heading_deg": abs(math.degrees(_wrap_angle(float(states[-1, 2])))),
-        "min_clearance": min_clear,
-        "frac_accepted": float(counts[0] / n) if n else 0.0,
-        "frac_blocked": float(counts[1] / n) if n else 0.0,
-        "frac_replaced": float(counts[2] / n) if n else 0.0,
-        "n_steps": n,
-    }
-
-
 def store_trial(run_dir: str | os.PathLike, row: dict, traj, operator_state) -> None:
     """Store one finished trial: trajectory, then operator state, then the row.
 
@@ -918,6 +380,13 @@ def store_trial(run_dir: str | os.PathLike, row: dict, traj, operator_state) -> 
 
 __all__ = [
     "CONFIG_FILE",
+    "CONFIG_METADATA_KEYS",
+    "MODE_ACCEPTED",
+    "MODE_BLOCKED",
+    "MODE_REPLACED",
+    "OPERATORS_DIR",
+    "TRAJ_DIR",
+    "TRIALS_FILE",
     "ConfigMismatchError",
     "CorruptFileError",
     "EncodedTrajectory",
@@ -942,7 +411,6 @@ __all__ = [
     "load_operator_state",
     "load_trajectory",
     "load_trials",
-    "min_clearance_from_obstacles",
     "repair_run",
     "read_json",
     "remove_stale_temp_files",

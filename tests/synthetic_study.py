@@ -6,7 +6,7 @@ plausible-looking 2-D path and an outcome from the trial seed and a tiny learnin
 run and tested end to end without the Rust core. Shared trials succeed more often, and
 practice raises the success probability, so the analysis has effects to find.
 
-Use it with ``sasc study run --trial-fn sasc.study.synthetic:synthetic_trial``.
+Use it with ``sasc study run --trial-fn synthetic_study:synthetic_trial``.
 Options (``config["options"]``): ``synthetic_delay_s`` sleeps that long per trial
 (used by the kill/resume test to have trials in flight).
 """
@@ -17,8 +17,7 @@ import math
 import time
 
 import numpy as np
-
-from sasc.study.storage import trial_metrics
+from sasc.analysis.metrics import trial_metrics
 
 _BASE = {"open": 0.55, "moving": 0.35, "passage": 0.1}
 _OBSTACLES = {
@@ -80,7 +79,10 @@ def synthetic_trial(spec, operator_state, config):
         "obstacles": obstacles,
     }
     outcome = "success" if success else ("crash_obstacle" if len(base) else "crash_ground")
-    record = trial_metrics(traj, outcome)
+    # A made-up clearance (centre to surface): there is no hull outline to measure from.
+    gap = np.hypot(x[:, None] - obstacles[:, :, 0], y[:, None] - obstacles[:, :, 1])
+    clearance = np.min(gap - obstacles[:, :, 2], axis=1, initial=np.inf)
+    record = trial_metrics(traj, outcome, clearance=clearance)
     practice[spec.env] = n + 1
     delay = float(config.get("options", {}).get("synthetic_delay_s", 0.0))
     if delay > 0:

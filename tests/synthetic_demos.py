@@ -1,4 +1,5 @@
-"""Scripted demonstrations in the study storage format, for tests and benchmarks.
+"""Scripted demonstrations in the study storage format, for tests and benchmarks
+(a test fixture, not part of the package).
 
 A scripted pilot with a known deterministic state -> action rule flies a simple
 planar rigid-body model (gravity, a body-fixed main thruster, a torque from the
@@ -14,7 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-
+from sasc.analysis.metrics import trial_metrics
 from sasc.study import storage
 
 DT = 0.1
@@ -88,7 +89,7 @@ def write_run(
     Returns:
         The run directory.
     """
-    run_dir = storage.init_run(run_dir, {"synthetic": "sasc.imitation.synthetic"})
+    run_dir = storage.init_run(run_dir, {"synthetic": "synthetic_demos"})
     k = 0
     for p in range(n_participants):
         for e, env in enumerate(envs):
@@ -102,7 +103,7 @@ def write_run(
                         "trial_id": f"p{p:02d}-{env}-{par}-{i:02d}", "participant": p,
                         "group": "A", "env": env, "paradigm": par, "block": q, "trial": i,
                         "position": k - 1, "seed": seed,
-                        **storage.trial_metrics(traj, outcome),
+                        **trial_metrics(traj, outcome),
                     }  # fmt: skip
                     storage.save_trajectory(run_dir, row["trial_id"], traj)
                     storage.append_row(run_dir, row)
