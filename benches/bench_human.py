@@ -25,7 +25,7 @@ from sasc.human.events import InterruptFlag, ScriptedEvents  # noqa: E402
 from sasc.human.flight import FPS, TrialIO, TrialView, fly_trial  # noqa: E402
 from sasc.human.screens import Screen  # noqa: E402
 from sasc.operators.human import HumanOperator  # noqa: E402
-from sasc.operators.trial import make_env  # noqa: E402
+from sasc.operators.trial_env import make_env  # noqa: E402
 
 
 def _script(phase: str, n: int) -> list:

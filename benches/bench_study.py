@@ -2,9 +2,10 @@
 
 Measured in the same run (same machine load): the study loop per step, user-only and
 shared, with the fused ``LanderCore.step_record`` (``fly_layout``) and with the
-two-crossing Python loop (``fly_layout_reference``); the per-trial bookkeeping (npz
-encoding + one fsync vs encoding in the parent + five fsyncs); optionally the full
-default study's wall time (``--full``: ``sasc study run`` as a subprocess).
+two-crossing Python loop (``fly_layout_reference`` of tests/reference_loop.py); the
+per-trial bookkeeping (npz encoding + one fsync vs encoding in the parent + five
+fsyncs); optionally the full default study's wall time (``--full``: ``sasc study run``
+as a subprocess).
 
     python benches/bench_study.py                 # per-step and per-trial, ~30 s
     python benches/bench_study.py --full          # + the full 1200-trial study
@@ -22,9 +23,13 @@ import time
 from pathlib import Path
 
 from sasc.operators import SimulatedOperator, make_participant
-from sasc.operators.trial import fly_layout, fly_layout_reference, trial_controller, trial_core
+from sasc.operators.episode import fly_layout
+from sasc.operators.trial_env import trial_controller, trial_core
 from sasc.study import storage as st
 from sasc.study.runner import study_config
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))  # the fixtures
+from reference_loop import fly_layout_reference  # noqa: E402
 
 
 def _load() -> str:

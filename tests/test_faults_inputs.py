@@ -112,8 +112,8 @@ _ABORTS = {
     "record": "from sasc import _sasc; _sasc.LanderCore(_sasc.preset_layout('open'))"
     ".record_start(2**62)",
     # `sasc study run --option max_time_s=1e8` reached record_start and aborted.
-    "study_time": "from sasc import _sasc; from sasc.operators.trial import _max_steps; "
-    "_sasc.LanderCore(_sasc.preset_layout('open')).record_start(_max_steps(1e8))",
+    "study_time": "from sasc import _sasc; from sasc.operators.episode import max_steps; "
+    "_sasc.LanderCore(_sasc.preset_layout('open')).record_start(max_steps(1e8))",
 }
 
 
@@ -133,9 +133,9 @@ def test_huge_allocations_raise_instead_of_aborting(case):
 
 
 def test_the_study_default_trial_time_fits_the_record_limit():
-    from sasc.operators.trial import _max_steps
+    from sasc.operators.episode import max_steps
 
-    _sasc.LanderCore(OPEN).record_start(_max_steps(60.0))
+    _sasc.LanderCore(OPEN).record_start(max_steps(60.0))
 
 
 # ----------------------------------------------------------------------------- failure 7

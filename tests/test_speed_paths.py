@@ -9,14 +9,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import sasc.operators.trial as trial_mod
+from reference_loop import fly_layout_reference
 from sasc.errors import StateError
 from sasc.operators import SimulatedOperator, make_participant
-from sasc.operators.trial import (
-    fly_layout,
-    fly_layout_reference,
-    trial_controller,
-    trial_core,
-)
+from sasc.operators.episode import fly_layout
+from sasc.operators.trial_env import trial_controller, trial_core
 from sasc.study import storage as st
 from sasc.study.runner import run_study, study_config
 

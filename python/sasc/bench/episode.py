@@ -1,6 +1,6 @@
 """One benchmark episode on any world, and who was flying when it crashed.
 
-The loop is :func:`sasc.operators.trial.fly`'s, generalised to worlds whose
+The loop is :func:`sasc.operators.episode.fly`'s, generalised to worlds whose
 observation is not the physical state: the operator sees the state from the world's
 state adapter (``sasc.control.adapters.adapter_for``) and the visible scene, plus
 ``raw_obs`` (the env's own observation, for Gymnasium's heuristic pilot).
@@ -8,18 +8,20 @@ state adapter (``sasc.control.adapters.adapter_for``) and the visible scene, plu
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from sasc.control.adapters import adapter_for
+from sasc.envs.info import ENV_OUTCOMES
 from sasc.operators.base import DT, Operator, Transition, visible_info
-from sasc.operators.trial import MODE_CODES
+from sasc.operators.episode import max_steps as episode_steps
+from sasc.study.outcomes import TIMEOUT
+from sasc.study.trajectory import MODE_CODES
 
 #: Outcomes of a benchmark episode ("timeout": the time ran out).
-OUTCOMES = ("success", "crash_ground", "crash_obstacle", "out_of_bounds", "timeout")
+OUTCOMES = (*ENV_OUTCOMES, TIMEOUT)
 #: Outcomes that are a crash (contact).
 CRASHES = ("crash_ground", "crash_obstacle")
 #: Window before contact over which the crash is attributed (s).
@@ -89,7 +91,7 @@ def fly_episode(env: gym.Env, operator: Operator, seed: int, max_time_s: float) 
     obs, info = env.reset(seed=int(seed))
     state, ctx = adapter(obs, info, env)
     operator.reset(_scene(info, ctx, 0.0, obs))
-    max_steps = max(1, int(math.ceil(max_time_s / DT - 1e-9)))
+    max_steps = episode_steps(max_time_s)
     modes = np.zeros(max_steps, dtype=np.int8)
     outcome, n = None, 0
     for k in range(max_steps):
@@ -107,7 +109,7 @@ def fly_episode(env: gym.Env, operator: Operator, seed: int, max_time_s: float) 
             outcome = info["outcome"] if "outcome" in info else gym_lander_outcome(env, terminated)
             break
     operator.end_trial(outcome)
-    outcome = outcome or "timeout"
+    outcome = outcome or TIMEOUT
     shared = "mode" in info
     return {
         "seed": int(seed),

@@ -141,7 +141,7 @@ class SharedControl(gym.Wrapper[Any, np.ndarray, Any, Any], gym.utils.RecordCons
         obs, reward, terminated, truncated, info = self.env.step(u)
         self._obs, self._info = obs, info
         if self.numeric_info:
-            from sasc.operators.trial import MODE_CODES
+            from sasc.study.trajectory import MODE_CODES
 
             shared = {"u_h": u_h, "u_a": d["u_a"], "u": d["u"], "mode": MODE_CODES[d["mode"]]}
             return obs, reward, terminated, truncated, self._numeric(info, shared)

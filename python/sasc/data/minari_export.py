@@ -52,7 +52,7 @@ def _minari():
 
 def _replay(row: dict, traj: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, bool]:
     """Rewards (T,), outcome codes (T+1,) and whether the last step terminated."""
-    from sasc.operators.trial import core_seed
+    from sasc.operators.episode import core_seed
 
     core = _sasc.LanderCore(_sasc.preset_layout(row["env"]))
     states = traj["states"]

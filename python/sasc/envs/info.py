@@ -31,7 +31,11 @@ import numpy as np
 
 from sasc.envs.layout import Layout
 
-OUTCOMES = (None, "success", "crash_ground", "crash_obstacle", "out_of_bounds")
+#: How an env episode ends (its ``info["outcome"]``); the study adds ``timeout`` and
+#: ``aborted`` (``sasc.study.outcomes``).
+ENV_OUTCOMES: tuple[str, ...] = ("success", "crash_ground", "crash_obstacle", "out_of_bounds")
+#: ``info["outcome"]`` by ``outcome_code``: 0 is None (flying).
+OUTCOMES: tuple[str | None, ...] = (None, *ENV_OUTCOMES)
 
 #: Keys of a numeric info (every step and reset).
 NUMERIC_INFO_KEYS = (

@@ -170,7 +170,7 @@ def fly_once(args: argparse.Namespace) -> int:
     from sasc.human.flight import TrialView, fly_trial, wait_for_input
     from sasc.human.screens import OUTCOME_TEXT
     from sasc.human.session import CLOSE_NOW, controls_lines, env_display_name
-    from sasc.operators.trial import make_env
+    from sasc.operators.trial_env import make_env
 
     paradigm = "shared" if args.shared else "user"
     io = make_io(args, f"sasc fly | {args.env} | {paradigm} | seed {args.seed}")

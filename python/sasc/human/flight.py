@@ -23,8 +23,8 @@ from sasc.human.clock import Clock
 from sasc.human.events import EventSource, InputLog, InterruptFlag
 from sasc.human.screens import Hud, ModeIndicator, Screen
 from sasc.operators.base import DT
+from sasc.operators.episode import TrajectoryRecorder, max_steps
 from sasc.operators.human import HumanOperator
-from sasc.operators.trial import MODE_CODES
 from sasc.study.outcomes import ABORTED, TIMEOUT
 
 #: Frames per second of the flight (the env's step rate).
@@ -114,7 +114,8 @@ class FlightResult:
         outcome: env outcome, ``"timeout"``, or ``"aborted"``; ``None`` when the person
             quit at the ready screen (nothing was flown: store nothing).
         abort_reason: why it was aborted, else ``None``.
-        trajectory: CONTRACTS.md arrays plus ``clearance`` (T+1,).
+        trajectory: CONTRACTS.md arrays (with the env's rewards) plus ``clearance``
+            (T+1,), as :class:`~sasc.operators.episode.TrajectoryRecorder` records them.
         frame_times_ms: wall time of each flight frame.
         steps_per_frame: env steps of each frame (1 unless a slow frame was caught up).
         wall_clock: ISO timestamps of the trial's screens.
@@ -126,58 +127,6 @@ class FlightResult:
     frame_times_ms: list[float]
     steps_per_frame: list[int]
     wall_clock: dict[str, str]
-
-
-class _Recording:
-    """The trajectory of one flight, step by step (CONTRACTS.md arrays + clearance)."""
-
-    def __init__(self, obs: np.ndarray, info: dict[str, Any]) -> None:
-        self.n = 0
-        self.t = [0.0]
-        self.states = [np.asarray(obs, dtype=np.float64)]
-        self.u_h: list[np.ndarray] = []
-        self.u_a: list[np.ndarray] = []
-        self.u: list[np.ndarray] = []
-        self.mode: list[int] = []
-        self.obstacles = [_obstacles(info)]
-        self.clearance = [float(info.get("clearance", math.inf))]
-
-    def add(self, a: np.ndarray, obs: np.ndarray, info: dict[str, Any]) -> str:
-        """Record one step (command ``a``, the env's reply); return its mode."""
-        self.n += 1
-        self.u_h.append(np.asarray(a, dtype=np.float64))
-        self.u.append(np.asarray(info.get("u", np.clip(a, -1.0, 1.0)), dtype=np.float64))
-        u_a = info.get("u_a")
-        self.u_a.append(np.full(2, np.nan) if u_a is None else np.asarray(u_a, dtype=np.float64))
-        mode = str(info.get("mode", "accepted"))
-        self.mode.append(MODE_CODES[mode])
-        self.t.append(float(info.get("time", self.n * DT)))
-        self.states.append(np.asarray(obs, dtype=np.float64))
-        self.obstacles.append(_obstacles(info))
-        self.clearance.append(float(info.get("clearance", math.inf)))
-        return mode
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        """The recorded arrays; obstacles NaN-padded to the most seen at once."""
-        n = self.n
-        kmax = max(o.shape[0] for o in self.obstacles)
-        obs = np.full((n + 1, kmax, 5), np.nan)
-        for i, o in enumerate(self.obstacles):
-            obs[i, : o.shape[0]] = o
-        return {
-            "t": np.asarray(self.t, dtype=np.float64),
-            "states": np.asarray(self.states, dtype=np.float64).reshape(n + 1, 6),
-            "u_h": np.asarray(self.u_h, dtype=np.float64).reshape(n, 2),
-            "u_a": np.asarray(self.u_a, dtype=np.float64).reshape(n, 2),
-            "u": np.asarray(self.u, dtype=np.float64).reshape(n, 2),
-            "mode": np.asarray(self.mode, dtype=np.int8).reshape(n),
-            "obstacles": obs,
-            "clearance": np.asarray(self.clearance, dtype=np.float64),
-        }
-
-
-def _obstacles(info: dict[str, Any]) -> np.ndarray:
-    return np.asarray(info.get("obstacles", np.zeros((0, 5))), dtype=np.float64).reshape(-1, 5)
 
 
 @dataclass(frozen=True)
@@ -207,9 +156,7 @@ def fly_trial(env: Any, io: TrialIO, seed: int, max_time_s: float, view: TrialVi
     """
     from sasc.human.screens import TASK_LINES
 
-    if not (math.isfinite(max_time_s) and max_time_s > 0):
-        raise ValueError(f"max_time_s must be finite and > 0, got {max_time_s}")
-    max_steps = max(1, int(math.ceil(max_time_s / DT - 1e-9)))
+    n_max = max_steps(max_time_s)
     wall = {"ready_shown": now_iso()}
     obs, info = env.reset(seed=int(seed))
     io.operator.reset(info)
@@ -252,14 +199,14 @@ def fly_trial(env: Any, io: TrialIO, seed: int, max_time_s: float, view: TrialVi
             break
         io.clock.tick(FPS)
 
-    rec = _Recording(obs, info)
+    rec = TrajectoryRecorder(n_max, obs, info)
     indicator = ModeIndicator()
     frame_ms: list[float] = []
     steps_per_frame: list[int] = []
     outcome: str | None = None
     wall["flight_start"] = now_iso()
     t_start = io.clock.now()
-    while rec.n < max_steps and io.operator.abort_reason is None:
+    while rec.n < n_max and io.operator.abort_reason is None:
         io.t_flight, io.step = rec.n * DT, rec.n
         io.poll("flight")
         if io.operator.abort_reason is not None:
@@ -267,27 +214,29 @@ def fly_trial(env: Any, io: TrialIO, seed: int, max_time_s: float, view: TrialVi
         # Real time: step as often as the wall clock demands (a slow frame is caught
         # up with the input held, up to MAX_CATCHUP_STEPS), then draw once.
         due = int((io.clock.now() - t_start) / DT + 1e-6) + 1
-        n_steps = min(max(due - rec.n, 1), MAX_CATCHUP_STEPS, max_steps - rec.n)
+        n_steps = min(max(due - rec.n, 1), MAX_CATCHUP_STEPS, n_max - rec.n)
         a = io.operator.command()
         for _ in range(n_steps):
-            obs, _, terminated, truncated, info = env.step(a)
-            mode = rec.add(a, obs, info)
-            shown = indicator.update(mode, rec.t[-1]) if hud_mode is not None else None
+            obs, reward, terminated, truncated, info = env.step(a)
+            mode = rec.add(a, obs, float(reward), info)
+            shown = indicator.update(mode, rec.t[rec.n]) if hud_mode is not None else None
             if terminated or truncated:
                 outcome = info.get("outcome")
                 break
-        io.screen.draw_flight(env.render(), hud(rec.t[-1], shown))
+        io.screen.draw_flight(env.render(), hud(rec.t[rec.n], shown))
         frame_ms.append(io.clock.tick(FPS))
         steps_per_frame.append(n_steps)
         if outcome is not None:
             break
     wall["flight_end"] = now_iso()
+    io.operator.end_trial(outcome)
+    traj = rec.finish(outcome)  # aborted or timed out: the last step is a truncation
     reason = io.operator.abort_reason
     if reason is not None:
         outcome = ABORTED
     elif outcome is None:
         outcome = TIMEOUT
-    return FlightResult(outcome, reason, rec.arrays(), frame_ms, steps_per_frame, wall)
+    return FlightResult(outcome, reason, traj, frame_ms, steps_per_frame, wall)
 
 
 __all__ = [

@@ -197,7 +197,7 @@ class _Session:
         return f"sasc study {self.run_dir.name} | {self.pid} | {what}"
 
     def fly(self, env_key: str, paradigm: str, seed: int, label: str):
-        from sasc.operators.trial import make_env
+        from sasc.operators.trial_env import make_env
 
         env = make_env(
             env_key,

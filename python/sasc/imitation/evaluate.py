@@ -4,7 +4,7 @@
 - **pi_il-sc**: the learnt policy's command takes the operator's place in front
   of the same Sa-MDA allocator the demonstrations were flown with (``u_h`` is
   replaced by ``u_il``): the env is built exactly as for a shared-control trial
-  (:func:`sasc.operators.trial.make_env` with the run's configuration) and
+  (:func:`sasc.operators.trial_env.make_env` with the run's configuration) and
   flown by :class:`ILOperator`.
 
 Episodes start from the demonstrations' start distribution: the same layouts,
@@ -18,22 +18,29 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from sasc.envs.info import ENV_OUTCOMES
 from sasc.errors import InvalidArgumentError
 from sasc.imitation.dataset import Demonstrations, load_demonstrations
+from sasc.study.outcomes import TIMEOUT
+from sasc.study.trajectory import MODE_ACCEPTED, MODE_BLOCKED, MODE_REPLACED
 
 POLICIES = ("pi_il", "pi_il_sc")
-OUTCOMES = ("success", "crash_ground", "crash_obstacle", "out_of_bounds")
-MODE_ACCEPTED, MODE_BLOCKED, MODE_REPLACED = 0, 1, 2
+
+
+def _no_learning(*transition: Any) -> None:
+    """Ignores a flown step."""
 
 
 class ILOperator:
-    """A learnt policy behind the operator interface (``sasc.operators.Operator``).
+    """A learnt policy behind the operator interface (a
+    ``sasc.operators.base.CoreOperator``: it flies the study's core loop and any env).
 
     It reads only the observation (the 6-D state) and does not learn online.
 
@@ -52,8 +59,21 @@ class ILOperator:
         """pi_il(state) as the stick command."""
         return np.asarray(self.policy.act(np.asarray(obs, dtype=np.float64)[:6]), dtype=float)
 
+    def command(self, state: Sequence[float], obstacles: Any, t: float) -> tuple[float, float]:
+        """pi_il(state) on plain floats (the core loop's form of :meth:`act`)."""
+        a = self.policy.act(state)
+        return float(a[0]), float(a[1])
+
+    def next_decides(self) -> bool:
+        """pi_il acts on every step."""
+        return True
+
     def observe(self, transition: Any) -> None:
         """pi_il does not learn while flying."""
+
+    def step_learner(self) -> Callable[..., None]:
+        """pi_il does not learn while flying: a no-op."""
+        return _no_learning
 
     def end_trial(self, outcome: str | None) -> None:
         """Nothing to record."""
@@ -74,7 +94,7 @@ class Episode:
         outcome: the env's outcome, ``"timeout"`` when the time ran out.
         traj: the trajectory arrays (``t, states, u_h, u_a, u, mode, obstacles,
             rewards, terminations, truncations, clearance``) as
-            :func:`sasc.operators.trial.fly` records them; under pi_il-sc ``u_h``
+            :func:`sasc.operators.episode.fly` records them; under pi_il-sc ``u_h``
             holds ``u_il``.
     """
 
@@ -213,7 +233,7 @@ def summarise(episodes: list[Episode], demo_paths: list[np.ndarray] | PathIndex)
     """
     n = len(episodes)
     out: dict[str, Any] = {}
-    for o in (*OUTCOMES, "timeout"):
+    for o in (*ENV_OUTCOMES, TIMEOUT):
         out[o] = sum(e.outcome == o for e in episodes) / n if n else math.nan
     clear = [e.min_clearance for e in episodes]
     finite = [c for c in clear if math.isfinite(c)]
@@ -243,36 +263,6 @@ def _run_options(run_dir: Path) -> dict[str, Any]:
     return {**config, **opts}
 
 
-class _CorePilot:
-    """pi_il in the simulated operator's place in the study's core loop.
-
-    :func:`sasc.operators.trial.fly_layout` asks its operator for ``command(state,
-    obstacles, t) -> (main, side)`` each step and feeds the transition to
-    ``skill.learn_raw``; pi_il reads only the state and does not learn.
-    """
-
-    def __init__(self, policy: Any) -> None:
-        self._act = policy.act
-        self.skill = self  # fly_layout calls operator.skill.learn_raw(...)
-
-    def reset(self, scene_info: dict[str, Any]) -> None:
-        """pi_il has no episode state."""
-
-    def next_decides(self) -> bool:
-        """pi_il acts on every step (fly_layout then reads the scene every step)."""
-        return True
-
-    def command(self, state, obstacles, t) -> tuple[float, float]:
-        a = self._act(state)
-        return float(a[0]), float(a[1])
-
-    def learn_raw(self, *args) -> None:
-        """pi_il does not learn while flying."""
-
-    def end_trial(self, outcome: str | None) -> None:
-        """Nothing to record."""
-
-
 BACKENDS = ("core", "gym")
 
 
@@ -298,27 +288,27 @@ def rollout(
         max_time_s: time limit; default the run's, else the study default.
         backend: ``"core"`` (default) flies the Rust lander core with the Rust
             ``SafetyController``, the loop the study's trials are flown with
-            (:func:`sasc.operators.trial.fly_layout`); ``"gym"`` flies the
+            (:func:`sasc.operators.episode.fly_layout`); ``"gym"`` flies the
             Gymnasium env (wrapped with ``sasc.control.SharedControl`` for
             pi_il-sc), the same flight at a few times the per-step cost.
     """
-    from sasc.operators import trial
+    from sasc.operators.episode import fly, fly_layout
+    from sasc.operators.trial import DEFAULT_MAX_TIME_S
+    from sasc.operators.trial_env import make_env, shared_options, trial_controller, trial_core
 
     if backend not in BACKENDS:
         raise InvalidArgumentError(f"backend: expected one of {BACKENDS}, got {backend!r}")
     options = options or {}
-    limit = float(max_time_s or options.get("max_time_s") or trial.DEFAULT_MAX_TIME_S)
+    limit = float(max_time_s or options.get("max_time_s") or DEFAULT_MAX_TIME_S)
     if backend == "core":
-        controller = (
-            trial.trial_controller(env_key, trial.shared_options(options)) if shared else None
-        )
-        outcome, traj = trial.fly_layout(
-            trial.trial_core(env_key), _CorePilot(policy), int(seed), limit, controller
+        controller = trial_controller(env_key, shared_options(options)) if shared else None
+        outcome, traj = fly_layout(
+            trial_core(env_key), ILOperator(policy), int(seed), limit, controller
         )
     else:
-        env = trial.make_env(env_key, "shared" if shared else "user", options)
+        env = make_env(env_key, "shared" if shared else "user", options)
         try:
-            outcome, traj = trial.fly(env, ILOperator(policy), int(seed), limit)
+            outcome, traj = fly(env, ILOperator(policy), int(seed), limit)
         finally:
             env.close()
     return Episode(
@@ -429,8 +419,8 @@ def evaluate_run(
     """
     import time
 
+    from sasc.envs import ENV_IDS
     from sasc.imitation.export import load_mlp
-    from sasc.operators.trial import ENV_IDS
     from sasc.study.storage import load_trials
 
     if episodes < 1:
@@ -558,7 +548,7 @@ def _json_default(v):
 
 
 def _save_episodes(path: Path, eps: list[Episode]) -> None:
-    from sasc.study.storage import STEP_KEYS
+    from sasc.study.trajectory import STEP_KEYS
 
     arrays: dict[str, Any] = {}  # (numpy's stub reads **kwds as savez's bool option)
     for i, e in enumerate(eps):

@@ -5,13 +5,21 @@ See ``docs/operators.md`` for the design and the calibration result.
 
 from __future__ import annotations
 
-from sasc.operators.base import Operator, Transition, engine_power, visible_info
-from sasc.operators.population import PopulationConfig, make_participant, make_population
+from sasc.operators.base import CoreOperator, Operator, Transition, engine_power, visible_info
+from sasc.operators.episode import fly, fly_layout
+from sasc.operators.population import (
+    PopulationConfig,
+    make_participant,
+    make_population,
+    participant_params,
+)
 from sasc.operators.simulated import OperatorParams, SimulatedOperator
 from sasc.operators.skill import SkillState
-from sasc.operators.trial import fly, make_env, run_trial
+from sasc.operators.trial import run_trial
+from sasc.operators.trial_env import make_env
 
 __all__ = [
+    "CoreOperator",
     "Operator",
     "OperatorParams",
     "PopulationConfig",
@@ -20,9 +28,11 @@ __all__ = [
     "Transition",
     "engine_power",
     "fly",
+    "fly_layout",
     "make_env",
     "make_participant",
     "make_population",
+    "participant_params",
     "run_trial",
     "visible_info",
 ]

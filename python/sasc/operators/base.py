@@ -5,11 +5,17 @@ implement :class:`Operator`. An operator sees the lander's physical state and th
 task scene (obstacles, finish line, ground and world edges) — never the autonomy's
 internals (``u_a``, ``mode``): :func:`visible_info` strips an env ``info`` dict down to
 what is on the screen.
+
+:class:`CoreOperator` is the one declared extension: the same operator offering the
+per-step calls of the fused Rust-core loop (``sasc.operators.episode.fly_layout``)
+in plain floats. The core loop flies any :class:`Operator`; it uses the extension
+when the operator has it.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
@@ -75,6 +81,37 @@ class Operator(Protocol):
         """Restore a learning state made by :meth:`get_state`."""
 
 
+#: ``learn(s0, main, side, s1, dt, airborne)``: one flown step (the fields of a
+#: :class:`Transition`, unpacked).
+StepLearner = Callable[[Sequence[float], float, float, Sequence[float], float, bool], None]
+
+
+@runtime_checkable
+class CoreOperator(Operator, Protocol):
+    """An :class:`Operator` with the fast forms of :meth:`~Operator.act` and
+    :meth:`~Operator.observe` that the fused core loop calls every step.
+
+    Each must be the same decision as the method it stands for (the study's
+    trajectories do not depend on which form flew them):
+    ``command(s, obstacles, t)`` is ``act(s, info)`` for an info holding those
+    ``obstacles`` at time ``t``; ``step_learner()(*fields)`` is
+    ``observe(Transition(*fields))``.
+    """
+
+    def command(self, state: Sequence[float], obstacles: Any, t: float) -> tuple[float, float]:
+        """``act`` on plain floats: ``(main, side)`` for the state ``(x, y, theta, vx,
+        vy, omega)``; ``obstacles`` (rows ``cx, cy, r, vx, vy``) is None on a step for
+        which :meth:`next_decides` said False."""
+
+    def next_decides(self) -> bool:
+        """Whether the next :meth:`command` reads the scene (else the loop passes
+        ``obstacles=None`` and skips fetching them)."""
+
+    def step_learner(self) -> StepLearner:
+        """The callable the loop feeds every flown step (``observe`` without building
+        a :class:`Transition`); fetched once per episode, after ``reset``."""
+
+
 def visible_info(info: dict[str, Any]) -> dict[str, Any]:
     """Keep only what a person at the screen can see from an env ``info`` dict.
 
@@ -138,7 +175,9 @@ def check_action(action: Any, name: str = "action") -> np.ndarray:
 __all__ = [
     "DT",
     "VISIBLE_KEYS",
+    "CoreOperator",
     "Operator",
+    "StepLearner",
     "Transition",
     "check_action",
     "engine_power",

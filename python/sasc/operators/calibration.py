@@ -36,10 +36,12 @@ import numpy as np
 
 from sasc.analysis.paper import paper_table1, paper_table2
 from sasc.analysis.tables import TABLE1_METRICS
+from sasc.envs import ENV_IDS
 from sasc.errors import InvalidArgumentError
+from sasc.operators.episode import fly_layout
 from sasc.operators.population import PopulationConfig, make_population
 from sasc.operators.simulated import SimulatedOperator
-from sasc.operators.trial import ENV_IDS, fly_layout, trial_core
+from sasc.operators.trial_env import trial_core
 from sasc.seeds import DEVELOPMENT_SEEDS, require_development
 
 _T = TypeVar("_T")

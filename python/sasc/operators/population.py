@@ -10,6 +10,7 @@ fitted only to the paper's user-only first-block figures (docs/operators.md).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
@@ -175,4 +176,30 @@ def make_population(
     return [make_participant(i, seed, config) for i in range(n)]
 
 
-__all__ = ["PopulationConfig", "make_participant", "make_population"]
+def participant_params(participant: int, config: Mapping[str, Any] | None) -> OperatorParams:
+    """The traits of a study participant: from ``config["participants"]`` or drawn.
+
+    Args:
+        participant: Participant index.
+        config: May hold ``participants`` (list of :class:`OperatorParams` dicts),
+            ``population_seed`` (int, default 0) and ``population`` (a
+            :class:`PopulationConfig` dict).
+
+    Returns:
+        The participant's traits.
+    """
+    config = config or {}
+    listed = config.get("participants")
+    if listed is not None:
+        if not 0 <= participant < len(listed):
+            raise InvalidArgumentError(
+                f"participant {participant} not in config['participants'] (len {len(listed)})"
+            )
+        p = listed[participant]
+        return p if isinstance(p, OperatorParams) else OperatorParams.from_dict(dict(p))
+    pop = config.get("population")
+    pcfg = None if pop is None else PopulationConfig.from_dict(dict(pop))
+    return make_participant(participant, int(config.get("population_seed", 0)), pcfg)
+
+
+__all__ = ["PopulationConfig", "make_participant", "make_population", "participant_params"]

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from sasc.errors import InvalidArgumentError
-from sasc.operators.base import DT, Transition
+from sasc.operators.base import DT, StepLearner, Transition
 from sasc.operators.route import Route, plan_route
 from sasc.operators.skill import GRAVITY, SkillState, practice_factor
 
@@ -161,7 +161,7 @@ _DASH_FLOOR_S = 0.5  # s of its descent rate added to that floor
 
 
 class SimulatedOperator:
-    """A simulated participant implementing :class:`sasc.operators.base.Operator`.
+    """A simulated participant: a :class:`sasc.operators.base.CoreOperator`.
 
     Args:
         params: The participant's traits.
@@ -250,7 +250,7 @@ class SimulatedOperator:
         return np.array(self.command(s, info.get("obstacles"), t))
 
     def command(self, s: Sequence[float], obstacles: Any, t: float) -> tuple[float, float]:
-        """The fast form of :meth:`act` (the study loop calls this every step).
+        """The fast form of :meth:`act` (``CoreOperator``; the study loop calls it every step).
 
         Args:
             s: The current state ``[x, y, theta, vx, vy, omega]`` (floats).
@@ -277,11 +277,9 @@ class SimulatedOperator:
         """Learn from one flown step."""
         self.skill.learn(transition)
 
-    def learn_step(
-        self, s0: list[float], main: float, side: float, s1: list[float], airborne: bool
-    ) -> None:
-        """The fast form of :meth:`observe` (one step of ``DT`` seconds)."""
-        self.skill.learn_raw(s0, main, side, s1, DT, airborne)
+    def step_learner(self) -> StepLearner:
+        """The fast form of :meth:`observe` (``CoreOperator``): the skill's own update."""
+        return self.skill.learn_raw
 
     def end_trial(self, outcome: str | None) -> None:
         """Count the trial; the route is planned afresh next time."""

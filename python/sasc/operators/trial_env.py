@@ -1,0 +1,97 @@
+"""The world a study trial is flown in: its Gymnasium env, or its Rust core and safety
+controller (cached per process), from the env key, the paradigm and the study config."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+
+from sasc.envs import ENV_IDS
+from sasc.errors import InvalidArgumentError
+from sasc.study.protocol import PARADIGMS
+
+
+def check_keys(env_key: str, paradigm: str) -> None:
+    """Refuse an env key or paradigm the study does not have."""
+    if env_key not in ENV_IDS:
+        raise InvalidArgumentError(f"env must be one of {sorted(ENV_IDS)}, got {env_key!r}")
+    if paradigm not in PARADIGMS:
+        raise InvalidArgumentError(f"paradigm must be one of {PARADIGMS}, got {paradigm!r}")
+
+
+def shared_options(config: Mapping[str, Any] | None) -> dict[str, Any]:
+    """``SafetyController`` options of a study config: its ``shared_kwargs`` over its
+    ``preset`` (``--option preset=paper``), if any."""
+    config = config or {}
+    opts = dict(config.get("shared_kwargs") or {})
+    if config.get("preset") is not None:
+        opts.setdefault("preset", config["preset"])
+    return opts
+
+
+def make_env(env_key: str, paradigm: str, config: Mapping[str, Any] | None = None) -> gym.Env:
+    """Build the Gymnasium env of one trial, wrapped with shared control when asked.
+
+    The study itself flies the core directly (:func:`trial_core`,
+    ``sasc.operators.episode.fly_layout``); this is for people at a window and for
+    anything that wants the Gymnasium interface.
+
+    Args:
+        env_key: "open", "moving" or "passage".
+        paradigm: "user" or "shared".
+        config: Optional ``env_kwargs`` (passed to ``gymnasium.make``) and
+            ``shared_kwargs`` / ``preset`` (passed to ``sasc.control.SharedControl``).
+
+    Returns:
+        The env.
+    """
+    check_keys(env_key, paradigm)
+    config = config or {}
+    env = gym.make(ENV_IDS[env_key], **dict(config.get("env_kwargs", {})))
+    if paradigm == "shared":
+        from sasc.control import SharedControl
+
+        env = SharedControl(env, **shared_options(config))
+    return env
+
+
+# Per-process caches: a worker flies many trials; cores and controllers are reusable
+# (a core is reset per trial; the controller keeps no state between decisions).
+_CORES: dict[str, Any] = {}
+_CONTROLLERS: dict[tuple[str, str], Any] = {}
+
+
+def trial_core(env_key: str) -> Any:
+    """The (cached, per process) Rust core of a study env."""
+    core = _CORES.get(env_key)
+    if core is None:
+        from sasc import _sasc
+
+        core = _sasc.LanderCore(_sasc.preset_layout(env_key))
+        _CORES[env_key] = core
+    return core
+
+
+def trial_controller(env_key: str, shared_kwargs: Mapping[str, Any] | None = None) -> Any:
+    """The (cached) safety controller of a study env: ``sasc.control``'s default model.
+
+    Args:
+        env_key: "open", "moving" or "passage".
+        shared_kwargs: ``SafetyController`` options (docs/control.md).
+    """
+    kwargs = dict(shared_kwargs or {})
+    key = (env_key, json.dumps(kwargs, sort_keys=True))
+    ctrl = _CONTROLLERS.get(key)
+    if ctrl is None:
+        from sasc._sasc import SafetyController
+        from sasc.control import default_model
+
+        ctrl = SafetyController(default_model(env_key), **kwargs)
+        _CONTROLLERS[key] = ctrl
+    return ctrl
+
+
+__all__ = ["check_keys", "make_env", "shared_options", "trial_controller", "trial_core"]
