@@ -7,15 +7,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from sasc import envs
 from sasc._sasc import KoopmanModel
 
-#: Layout name -> Gymnasium env id.
-ENV_IDS = {
-    "open": "sasc/LanderOpen-v0",
-    "moving": "sasc/LanderMovingObstacles-v0",
-    "passage": "sasc/LanderPassage-v0",
-    "box2d": "LunarLanderContinuous-v3",
-}
+#: Model name -> Gymnasium env id: the sasc envs, and Gymnasium's own lander.
+ENV_IDS = {**envs.ENV_IDS, "box2d": "LunarLanderContinuous-v3"}
 #: Aliases accepted by :func:`default_model`.
 ALIASES = {"LunarLanderContinuous-v3": "box2d", "lunarlander": "box2d"}
 for _k, _v in list(ENV_IDS.items()):

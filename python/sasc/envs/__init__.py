@@ -20,12 +20,14 @@ from sasc.envs.vector import LanderVectorEnv
 #: Episode length limit of the registered ids (steps at 50 Hz).
 MAX_EPISODE_STEPS = 3000
 
-#: Registered id per layout preset.
-ENV_IDS = {
-    "open": "sasc/LanderOpen-v0",
-    "moving": "sasc/LanderMovingObstacles-v0",
-    "passage": "sasc/LanderPassage-v0",
-}
+#: Registered id per layout preset (paper Env 1, 2, 3).
+ENV_IDS: dict[str, str] = dict(
+    zip(
+        PRESETS,
+        ("sasc/LanderOpen-v0", "sasc/LanderMovingObstacles-v0", "sasc/LanderPassage-v0"),
+        strict=True,
+    )
+)
 
 for _name, _id in ENV_IDS.items():
     if _id not in gym.registry:

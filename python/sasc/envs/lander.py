@@ -18,13 +18,26 @@ FPS = 50
 _LIMITS = _sasc.limits()
 
 
-def observation_space(layout: Layout) -> spaces.Box:
-    """The observation space of `layout`: world bounds + 20 m, velocities within the
-    core's limits on states (docs/limits.md)."""
+#: Bound of the observed hull angle (rad): the core wraps it to [-pi, pi]; a round
+#: number just above pi keeps the float32 bound outside that range.
+ANGLE_BOUND = 3.1416
+#: Margin (m) of the observed position beyond the world's bounds (an episode ends
+#: out of bounds, so a state can only be a little outside them).
+POSITION_MARGIN_M = 20.0
+
+
+def observation_space(
+    layout: Layout, max_speed: float | None = None, max_angular_speed: float | None = None
+) -> spaces.Box:
+    """The observation space of `layout`: world bounds + :data:`POSITION_MARGIN_M`,
+    the angle within :data:`ANGLE_BOUND`, velocities within the given limits (default:
+    the core's limits on states, docs/limits.md)."""
     x0, x1, y0, y1 = layout.bounds
-    v, w = _LIMITS["max_speed"], _LIMITS["max_angular_speed"]
-    low = np.array([x0 - 20, y0 - 20, -3.1416, -v, -v, -w], dtype=np.float32)
-    high = np.array([x1 + 20, y1 + 20, 3.1416, v, v, w], dtype=np.float32)
+    v = _LIMITS["max_speed"] if max_speed is None else max_speed
+    w = _LIMITS["max_angular_speed"] if max_angular_speed is None else max_angular_speed
+    m, a = POSITION_MARGIN_M, ANGLE_BOUND
+    low = np.array([x0 - m, y0 - m, -a, -v, -v, -w], dtype=np.float32)
+    high = np.array([x1 + m, y1 + m, a, v, v, w], dtype=np.float32)
     return spaces.Box(low, high, dtype=np.float32)
 
 

@@ -24,6 +24,8 @@ import numpy as np
 import pymunk
 from gymnasium import spaces
 
+from sasc.envs import ENV_IDS as RAPIER_ENV_IDS
+from sasc.envs.lander import observation_space
 from sasc.envs.layout import Layout, resolve_layout
 from sasc.envs.reward import DEFAULT_WEIGHTS, shaping, step_reward
 from sasc.operators.base import engine_power
@@ -243,10 +245,10 @@ class PymunkLanderEnv(gym.Env):
         self.layout = resolve_layout(layout)
         self.layout_name = self.layout.name  # SharedControl's default model: rapier's
         self.dispersion = bool(dispersion)
-        x0, x1, y0, y1 = self.layout.bounds
-        low = np.array([x0 - 20, y0 - 20, -3.1416, -1e4, -1e4, -1e4], dtype=np.float32)
-        high = np.array([x1 + 20, y1 + 20, 3.1416, 1e4, 1e4, 1e4], dtype=np.float32)
-        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        # The twin's state is not checked against the core's limits: a wider box.
+        self.observation_space = observation_space(
+            self.layout, max_speed=1e4, max_angular_speed=1e4
+        )
         self.action_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         self.finish_x = float(self.layout.finish_x)
         self._static = np.array(
@@ -400,12 +402,8 @@ class PymunkLanderEnv(gym.Env):
         }
 
 
-#: Registered id per layout preset (as ``sasc.envs.ENV_IDS``).
-ENV_IDS = {
-    "open": "sasc/PymunkLanderOpen-v0",
-    "moving": "sasc/PymunkLanderMovingObstacles-v0",
-    "passage": "sasc/PymunkLanderPassage-v0",
-}
+#: Registered id per layout preset: ``sasc.envs.ENV_IDS``'s, ``PymunkLander`` for ``Lander``.
+ENV_IDS = {k: v.replace("sasc/Lander", "sasc/PymunkLander") for k, v in RAPIER_ENV_IDS.items()}
 #: Episode length of the registered ids (steps at 50 Hz), as the rapier ids.
 MAX_EPISODE_STEPS = 3000
 

@@ -24,11 +24,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from sasc.study.protocol import ENVS
+
 if TYPE_CHECKING:  # torch is imported only when training
     from sasc.imitation.dataset import Demonstrations
     from sasc.imitation.train import TrainConfig
 
-ENVS = ("open", "moving", "passage")
 POLICY_SUFFIXES = (".pt", ".json", ".mlp.json")
 
 

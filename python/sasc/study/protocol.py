@@ -26,10 +26,11 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from sasc.envs.layout import PRESETS
 from sasc.errors import InvalidArgumentError
 
-#: Environment keys of the paper, in paper order (Env 1, 2, 3).
-ENVS: tuple[str, ...] = ("open", "moving", "passage")
+#: Environment keys of the paper, in paper order (Env 1, 2, 3): the layout presets.
+ENVS: tuple[str, ...] = PRESETS
 #: Control paradigms: user-only control and safety-aware shared control.
 PARADIGMS: tuple[str, ...] = ("user", "shared")
 #: Paradigm order of each group.
