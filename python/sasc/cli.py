@@ -52,6 +52,17 @@ def _option(text: str):
         return key, value  # a bare string
 
 
+def run_options(args) -> dict:
+    """The executor options every running command takes (``--executor``,
+    ``--workers``, ``--address``, ``--no-progress``) as keyword arguments."""
+    return {
+        "executor": args.executor,
+        "workers": args.workers,
+        "address": args.address,
+        "progress": not args.no_progress,
+    }
+
+
 def _cmd_study_run(args) -> int:
     from sasc.study.runner import OPERATOR_HUMAN  # noqa: PLC0415 - lazy: fast --help
 
@@ -83,14 +94,7 @@ def _cmd_study_run(args) -> int:
             options=dict(args.option or []),
         )
     try:
-        result = run_study(
-            args.out,
-            config,
-            executor=args.executor,
-            workers=args.workers,
-            address=args.address,
-            progress=not args.no_progress,
-        )
+        result = run_study(args.out, config, **run_options(args))
     except TrialFunctionError as e:
         print(f"sasc study run: {e}", file=sys.stderr)
         return 2
@@ -118,10 +122,7 @@ def _cmd_study_sweep(args) -> int:
         envs=args.envs,
         trial_fn=args.trial_fn or DEFAULT_TRIAL_FN,
         options=dict(args.option or []),
-        executor=args.executor,
-        workers=args.workers,
-        address=args.address,
-        progress=not args.no_progress,
+        **run_options(args),
     )
     print(f"sweep over {len(summary['seeds'])} seeds: {args.out}/sweep.md, {args.out}/sweep.json")
     return 0
@@ -138,6 +139,15 @@ def _cmd_study_report(args) -> int:
     return 0
 
 
+def add_command_group(subparsers, name: str, help: str, actions: str):
+    """``sasc NAME ACTION ...``: add NAME and return the parser of its actions (one is
+    required; the chosen one is ``args.<NAME>_command``)."""
+    group = subparsers.add_parser(name, help=help)
+    sub = group.add_subparsers(dest=f"{name}_command", metavar=actions)
+    sub.required = True
+    return sub
+
+
 def _add_study(subparsers) -> None:
     from sasc.study.protocol import ENVS  # noqa: PLC0415
     from sasc.study.runner import (  # noqa: PLC0415
@@ -146,9 +156,9 @@ def _add_study(subparsers) -> None:
         OPERATOR_CHOICES,
     )
 
-    study = subparsers.add_parser("study", help="run and analyse the paper's user study")
-    sub = study.add_subparsers(dest="study_command", metavar="{run,sweep,report}")
-    sub.required = True
+    sub = add_command_group(
+        subparsers, "study", "run and analyse the paper's user study", "{run,sweep,report}"
+    )
     run = sub.add_parser(
         "run",
         help="run (or resume) the study protocol into a run directory",

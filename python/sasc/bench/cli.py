@@ -10,6 +10,7 @@ import time
 def _cmd_safety(args) -> int:
     from sasc.bench import safety  # noqa: PLC0415 - lazy: fast --help
     from sasc.bench.matrix import CONFIGS, OPERATORS, WORLDS  # noqa: PLC0415
+    from sasc.cli import run_options  # noqa: PLC0415
     from sasc.seeds import is_reporting  # noqa: PLC0415
 
     quick = args.quick
@@ -25,14 +26,7 @@ def _cmd_safety(args) -> int:
         )
     cells = safety.matrix(worlds, operators, configs, episodes, args.seed, args.il_policy)
     t0 = time.perf_counter()
-    data = safety.run_bench(
-        args.out,
-        cells,
-        executor=args.executor,
-        workers=args.workers,
-        address=args.address,
-        progress=not args.no_progress,
-    )
+    data = safety.run_bench(args.out, cells, **run_options(args))
     unavailable = sum("unavailable" in c for c in data["cells"])
     print(
         f"{len(cells)} cells ({unavailable} unavailable) in {time.perf_counter() - t0:.0f} s: "
@@ -50,10 +44,10 @@ def _positive_int(text: str) -> int:
 def register(subparsers) -> None:
     """Adds ``sasc bench safety`` to the ``sasc`` command."""
     from sasc.bench.matrix import CONFIGS, OPERATORS, WORLDS  # noqa: PLC0415
+    from sasc.cli import add_command_group  # noqa: PLC0415
 
-    bench = subparsers.add_parser("bench", help="benchmarks (safety across worlds and operators)")
-    sub = bench.add_subparsers(dest="bench_command", metavar="{safety}")
-    sub.required = True
+    help = "benchmarks (safety across worlds and operators)"
+    sub = add_command_group(subparsers, "bench", help, "{safety}")
     p = sub.add_parser(
         "safety",
         help="fly world x operator cells alone and under shared control",

@@ -21,8 +21,9 @@ def _to_minari(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Adds ``sasc data to-minari``."""
-    data = subparsers.add_parser("data", help="export study runs (Minari datasets)")
-    sub = data.add_subparsers(dest="data_command", required=True)
+    from sasc.cli import add_command_group
+
+    sub = add_command_group(subparsers, "data", "export study runs (Minari datasets)", "ACTION")
     p = sub.add_parser(
         "to-minari",
         help="write a run's trials of one env as a Minari dataset",

@@ -9,6 +9,9 @@ vectorization_mode="vector_entry_point")``.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import gymnasium as gym
 
 from sasc.envs.info import OUTCOMES
@@ -29,15 +32,29 @@ ENV_IDS: dict[str, str] = dict(
     )
 )
 
-for _name, _id in ENV_IDS.items():
-    if _id not in gym.registry:
-        gym.register(
-            id=_id,
-            entry_point="sasc.envs.lander:LanderEnv",
-            vector_entry_point="sasc.envs.vector:LanderVectorEnv",
-            kwargs={"layout": _name},
-            max_episode_steps=MAX_EPISODE_STEPS,
-        )
+
+def register_ids(
+    ids: Mapping[str, str], entry_point: str, key_arg: str, max_episode_steps: int, **extra: Any
+) -> None:
+    """Register each Gymnasium id of ``ids`` (key -> id) once, made with ``{key_arg: key}``."""
+    for key, env_id in ids.items():
+        if env_id not in gym.registry:
+            gym.register(
+                id=env_id,
+                entry_point=entry_point,
+                kwargs={key_arg: key},
+                max_episode_steps=max_episode_steps,
+                **extra,
+            )
+
+
+register_ids(
+    ENV_IDS,
+    "sasc.envs.lander:LanderEnv",
+    "layout",
+    MAX_EPISODE_STEPS,
+    vector_entry_point="sasc.envs.vector:LanderVectorEnv",
+)
 
 __all__ = [
     "ENV_IDS",
@@ -51,5 +68,6 @@ __all__ = [
     "ScriptedPilot",
     "Spawner",
     "StartRegion",
+    "register_ids",
     "resolve_layout",
 ]

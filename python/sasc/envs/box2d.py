@@ -18,11 +18,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
-import gymnasium as gym
 import numpy as np
 from gymnasium.envs.box2d import lunar_lander as ll
 
 from sasc.control.adapters import box2d_engine, box2d_lander_adapter
+from sasc.envs import register_ids
 
 #: Screen width and height (m): Gymnasium's viewport.
 WORLD_W = ll.VIEWPORT_W / ll.SCALE
@@ -352,14 +352,7 @@ def obstacle_world_adapter(obs: Any, info: dict, env: Any) -> tuple[np.ndarray, 
 #: ``sasc.control.adapters.adapter_for`` reads this attribute (bring your own world).
 ObstacleLunarLander.state_adapter = staticmethod(obstacle_world_adapter)
 
-for _key, _id in ENV_IDS.items():
-    if _id not in gym.registry:
-        gym.register(
-            id=_id,
-            entry_point="sasc.envs.box2d:ObstacleLunarLander",
-            kwargs={"world": _key},
-            max_episode_steps=MAX_EPISODE_STEPS,
-        )
+register_ids(ENV_IDS, "sasc.envs.box2d:ObstacleLunarLander", "world", MAX_EPISODE_STEPS)
 
 __all__ = [
     "ENV_IDS",

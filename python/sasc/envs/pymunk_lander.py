@@ -25,6 +25,7 @@ import pymunk
 from gymnasium import spaces
 
 from sasc.envs import ENV_IDS as RAPIER_ENV_IDS
+from sasc.envs import register_ids
 from sasc.envs.lander import observation_space
 from sasc.envs.layout import Layout, resolve_layout
 from sasc.envs.reward import DEFAULT_WEIGHTS, shaping, step_reward
@@ -407,13 +408,7 @@ ENV_IDS = {k: v.replace("sasc/Lander", "sasc/PymunkLander") for k, v in RAPIER_E
 #: Episode length of the registered ids (steps at 50 Hz), as the rapier ids.
 MAX_EPISODE_STEPS = 3000
 
-for _name, _id in ENV_IDS.items():
-    if _id not in gym.registry:
-        gym.register(
-            id=_id,
-            entry_point="sasc.envs.pymunk_lander:PymunkLanderEnv",
-            kwargs={"layout": _name},
-            max_episode_steps=MAX_EPISODE_STEPS,
-        )
+register_ids(ENV_IDS, "sasc.envs.pymunk_lander:PymunkLanderEnv", "layout", MAX_EPISODE_STEPS)
+
 
 __all__ = ["ENV_IDS", "PymunkLander", "PymunkLanderEnv", "point_polygon_distance"]

@@ -153,9 +153,10 @@ def run_il_step(run_dir: Path, args: argparse.Namespace) -> Path | None:
 
 def register(subparsers) -> None:
     """Adds ``il train`` and ``il eval`` to the ``sasc`` command's subparsers."""
-    il = subparsers.add_parser("il", help="imitation learning from shared-control demonstrations")
-    sub = il.add_subparsers(dest="il_command", metavar="ACTION")
-    sub.required = True
+    from sasc.cli import add_command_group
+
+    help = "imitation learning from shared-control demonstrations"
+    sub = add_command_group(subparsers, "il", help, "ACTION")
 
     tr = sub.add_parser(
         "train",

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from sasc.errors import InvalidArgumentError
-from sasc.operators.simulated import OperatorParams
+from sasc.operators.simulated import OperatorParams, known_fields
 
 
 @dataclass(frozen=True)
@@ -95,11 +95,9 @@ class PopulationConfig:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> PopulationConfig:
         """Inverse of :meth:`to_dict`; missing keys keep their defaults."""
-        names = {f.name for f in fields(cls)}
-        extra = set(d) - names
-        if extra:
-            raise InvalidArgumentError(f"unknown PopulationConfig keys: {sorted(extra)}")
-        values: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in d.items()}
+        values: dict[str, Any] = {
+            k: tuple(v) if isinstance(v, list) else v for k, v in known_fields(cls, d).items()
+        }
         return replace(cls(), **values)
 
 

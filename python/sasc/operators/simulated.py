@@ -41,6 +41,14 @@ TRUE_A_MAIN = 17.5
 TRUE_B_SIDE = -4.94
 
 
+def known_fields(cls: Any, d: dict[str, Any]) -> dict[str, Any]:
+    """``d``, refused if it has a key that is not a field of the dataclass ``cls``."""
+    extra = set(d) - {f.name for f in fields(cls)}
+    if extra:
+        raise InvalidArgumentError(f"unknown {cls.__name__} keys: {sorted(extra)}")
+    return d
+
+
 @dataclass(frozen=True)
 class OperatorParams:
     """One participant's traits (drawn by :func:`sasc.operators.population.make_population`).
@@ -141,11 +149,7 @@ class OperatorParams:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> OperatorParams:
         """Inverse of :meth:`to_dict` (unknown keys are an error)."""
-        names = {f.name for f in fields(cls)}
-        extra = set(d) - names
-        if extra:
-            raise InvalidArgumentError(f"unknown OperatorParams keys: {sorted(extra)}")
-        return cls(**d)
+        return cls(**known_fields(cls, d))
 
 
 # Cascade gains of a skilled pilot (1/s); the flaws act on top of these.
