@@ -59,6 +59,7 @@ def hover_fraction(
     return ok / n_starts
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", _env_ids())
 def test_autonomy_alone_keeps_lander_up_from_varied_starts(env_id):
     # The safety issue's bar: >= 95% of 50 varied starts in every env.
@@ -93,6 +94,7 @@ def _noisy_operator_crashes(env_id: str, wrapped: bool, n: int = 16) -> int:
     return crashes
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env_id", _env_ids())
 def test_noisy_operator_crashes_far_less_with_shared_control(env_id):
     alone = _noisy_operator_crashes(env_id, wrapped=False)

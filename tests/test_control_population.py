@@ -7,6 +7,8 @@ from __future__ import annotations
 import pytest
 from sasc.operators.trial import run_trial
 
+pytestmark = pytest.mark.slow
+
 #: Development population seed (the study uses its own seed, 0 by default).
 POPULATION_SEED = 1000
 PARTICIPANTS = 4

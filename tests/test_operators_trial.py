@@ -79,6 +79,7 @@ def test_min_clearance_is_the_envs_clearance():
         assert rec["min_clearance"] < 0.8
 
 
+@pytest.mark.slow
 def test_skilled_operator_crosses_every_layout():
     for env in ("open", "passage"):
         wins = sum(

@@ -119,10 +119,9 @@ def adapter_for(env: Any) -> StateAdapter:
 
 
 #: Controller options for Gymnasium's Box2D lander. Its world is 20 m wide and the
-#: lander starts in the middle: a 6 m edge barrier keeps the hover centred (20 s
-#: autonomy-alone hover, 50 starts: edge_scale 4 m 88%, 5 m and 6 m 100%). The sasc
-#: worlds are 40 m wide with the start 6 m from the left edge, where the library
-#: default of 4 m is best (docs/control.md, "Fourth shift").
+#: lander starts in the middle: a wider edge barrier than the library default keeps the
+#: hover centred; the sasc worlds (40 m wide, start near the left edge) are best at the
+#: default (measured effect: docs/worlds.md; docs/control.md, "Fourth shift").
 BOX2D_CONFIG: ControllerOptions = {"edge_scale": 6.0}
 
 

@@ -159,8 +159,8 @@ class PathIndex:
     Each polyline is resampled every ``spacing`` m and put in a k-d tree; the
     distance from a point to the nearest sample exceeds its distance to the
     polyline by at most ``spacing / 2`` (2.5 cm by default), and is never less.
-    The exact point-to-segment computation costs ~65 ms per demonstration and
-    episode on 1000-step paths; the trees answer in well under a millisecond.
+    The exact point-to-segment computation is far slower than a tree query
+    (docs/imitation.md, "Path deviation").
 
     Args:
         demos: demonstrated positions, each ``(T_i, 2)``.
@@ -290,7 +290,7 @@ def rollout(
             ``SafetyController``, the loop the study's trials are flown with
             (:func:`sasc.operators.episode.fly_layout`); ``"gym"`` flies the
             Gymnasium env (wrapped with ``sasc.control.SharedControl`` for
-            pi_il-sc), the same flight at a few times the per-step cost.
+            pi_il-sc), the same flight at a higher per-step cost (docs/imitation.md).
     """
     from sasc.operators.episode import fly, fly_layout
     from sasc.operators.trial import DEFAULT_MAX_TIME_S

@@ -96,7 +96,7 @@ class SkillState:
             raise InvalidArgumentError(f"b_side0 must be finite and non-zero, got {b_side0}")
         if not prior_weight_s > 0.0:
             raise InvalidArgumentError(f"prior_weight_s must be > 0, got {prior_weight_s}")
-        # A second of typical flight has ~50 steps at ~0.3 regressor energy each.
+        # prior_weight_s seconds of typical flight as RLS weight (docs/operators.md).
         w = prior_weight_s * 50.0 * 0.3
         return cls(ScalarRls(a_main0, w), ScalarRls(b_side0, w))
 
