@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from sasc.errors import InvalidArgumentError
-from sasc.operators.base import DT, Transition
+from sasc.operators.base import DT, StepLearner, Transition
 from sasc.operators.route import Route, plan_route
 from sasc.operators.skill import GRAVITY, SkillState, practice_factor
 
@@ -39,6 +39,14 @@ from sasc.operators.skill import GRAVITY, SkillState, practice_factor
 #: operator's prior beliefs as ratios; the operator never reads the truth while flying.
 TRUE_A_MAIN = 17.5
 TRUE_B_SIDE = -4.94
+
+
+def known_fields(cls: Any, d: dict[str, Any]) -> dict[str, Any]:
+    """``d``, refused if it has a key that is not a field of the dataclass ``cls``."""
+    extra = set(d) - {f.name for f in fields(cls)}
+    if extra:
+        raise InvalidArgumentError(f"unknown {cls.__name__} keys: {sorted(extra)}")
+    return d
 
 
 @dataclass(frozen=True)
@@ -141,11 +149,7 @@ class OperatorParams:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> OperatorParams:
         """Inverse of :meth:`to_dict` (unknown keys are an error)."""
-        names = {f.name for f in fields(cls)}
-        extra = set(d) - names
-        if extra:
-            raise InvalidArgumentError(f"unknown OperatorParams keys: {sorted(extra)}")
-        return cls(**d)
+        return cls(**known_fields(cls, d))
 
 
 # Cascade gains of a skilled pilot (1/s); the flaws act on top of these.
@@ -161,7 +165,7 @@ _DASH_FLOOR_S = 0.5  # s of its descent rate added to that floor
 
 
 class SimulatedOperator:
-    """A simulated participant implementing :class:`sasc.operators.base.Operator`.
+    """A simulated participant: a :class:`sasc.operators.base.CoreOperator`.
 
     Args:
         params: The participant's traits.
@@ -250,7 +254,7 @@ class SimulatedOperator:
         return np.array(self.command(s, info.get("obstacles"), t))
 
     def command(self, s: Sequence[float], obstacles: Any, t: float) -> tuple[float, float]:
-        """The fast form of :meth:`act` (the study loop calls this every step).
+        """The fast form of :meth:`act` (``CoreOperator``; the study loop calls it every step).
 
         Args:
             s: The current state ``[x, y, theta, vx, vy, omega]`` (floats).
@@ -277,11 +281,9 @@ class SimulatedOperator:
         """Learn from one flown step."""
         self.skill.learn(transition)
 
-    def learn_step(
-        self, s0: list[float], main: float, side: float, s1: list[float], airborne: bool
-    ) -> None:
-        """The fast form of :meth:`observe` (one step of ``DT`` seconds)."""
-        self.skill.learn_raw(s0, main, side, s1, DT, airborne)
+    def step_learner(self) -> StepLearner:
+        """The fast form of :meth:`observe` (``CoreOperator``): the skill's own update."""
+        return self.skill.learn_raw
 
     def end_trial(self, outcome: str | None) -> None:
         """Count the trial; the route is planned afresh next time."""
