@@ -1,10 +1,14 @@
-"""``ControllerOptions`` is the binding's option list, typed: same names, and values the
-binding accepts; a misspelt option fails at construction and at type-check."""
+"""``ControllerOptions`` is the core's option list (``SafetyController.options()``), typed:
+same names in the same order, value types the binding accepts, docs/control.md's table
+generated from it; a misspelt option fails at construction and at type-check."""
 
 from __future__ import annotations
 
 import re
+import types
 import typing
+from collections.abc import Sequence
+from pathlib import Path
 
 import gymnasium as gym
 import pytest
@@ -17,7 +21,7 @@ from sasc.control import (
     SharedPolicy,
     default_model,
 )
-from sasc.control.options import Nominal, OnDisagree, Preset
+from sasc.control.options import Nominal, OnDisagree, Preset, markdown_table
 from sasc.control.vector import SharedControlVector
 from sasc.envs import LanderVectorEnv
 from sasc.errors import InvalidArgumentError
@@ -34,11 +38,53 @@ def _accepted_names() -> set[str]:
     return set(listed.group(1).split(", "))
 
 
-def test_keys_are_exactly_the_bindings_option_names():
-    keys = set(ControllerOptions.__optional_keys__)
+def test_keys_are_exactly_the_cores_option_names_in_order():
+    # Fails when an option is added to (or renamed in) a core config struct and not here.
+    core = list(SafetyController.options())
+    assert list(ControllerOptions.__annotations__) == core
     assert not ControllerOptions.__required_keys__
-    assert keys == _accepted_names()
-    assert keys == set(SafetyController(MODEL).config)
+    assert set(ControllerOptions.__optional_keys__) == _accepted_names() == set(core)
+    assert list(SafetyController(MODEL).config) == core
+
+
+def _accepts(hint: object, value: object) -> bool:
+    """Whether `value` is of the TypedDict value type `hint` (the types it uses)."""
+    origin, args = typing.get_origin(hint), typing.get_args(hint)
+    if origin in (typing.Union, types.UnionType):
+        return any(_accepts(a, value) for a in args)
+    if origin is typing.Literal:
+        return value in args
+    if origin is Sequence:
+        return isinstance(value, list) and all(_accepts(args[0], v) for v in value)
+    if hint is float:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if hint is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if hint is type(None):
+        return value is None
+    return isinstance(value, hint)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("preset", SafetyController.presets())
+def test_value_types_hold_the_cores_values_and_none_where_the_core_takes_it(preset):
+    hints = typing.get_type_hints(ControllerOptions)
+    for name, value in SafetyController.options(preset).items():
+        assert _accepts(hints[name], value), (name, hints[name], value)
+        try:
+            SafetyController(MODEL, **{name: None})
+            takes_none = True
+        except InvalidArgumentError as e:
+            assert f"`{name}`" in str(e)
+            takes_none = False
+        assert _accepts(hints[name], None) == takes_none, name
+
+
+def test_docs_option_table_is_the_cores():
+    doc = (Path(__file__).parents[1] / "docs" / "control.md").read_text()
+    table = markdown_table()
+    assert table in doc, "docs/control.md's option table is stale; paste:\n" + table
+    for name, value in SafetyController.options().items():
+        assert f"| {name} | {value!r} |" in doc, name
 
 
 def test_literal_values_are_the_ones_the_binding_accepts():

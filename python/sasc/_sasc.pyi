@@ -197,6 +197,10 @@ class SafetyController:
     ) -> Self: ...
     @staticmethod
     def presets() -> list[str]: ...
+    @staticmethod
+    def options(preset: str | None = None) -> dict[str, Any]:
+        """Every option name with its value in `preset`, in the core's order: the keys of
+        ControllerOptions and docs/control.md's option table (both tested against it)."""
     @property
     def preset(self) -> str: ...
     @property

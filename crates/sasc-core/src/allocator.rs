@@ -164,10 +164,12 @@ pub struct UnsafePredicate {
     pub edge_tilt_distance: f64,
     /// Also check the limits along this look-ahead (s) on the model with the
     /// operator's input held; 0 disables.
+    #[serde(with = "crate::options::zero_is_off")]
     pub lookahead: f64,
     /// Look-ahead (s) for the obstacle limits only (obstacles move during it);
     /// a dodge of a crossing obstacle takes about a second, longer than is
     /// useful for the ground/edge/tilt limits with the input held.
+    #[serde(with = "crate::options::zero_is_off")]
     pub obstacle_lookahead: f64,
     /// Recoverability (a backup-controller safety filter, in the spirit of
     /// Wabersich & Zeilinger's predictive safety filter and Gurriet & Ames'

@@ -5,6 +5,7 @@
 //!   safety context the autonomy sees);
 //! - [`layout`], [`lander`], [`env`], [`batch`]: the rapier2d world and episodes;
 //! - [`koopman`], [`cost`], [`sac`], [`allocator`], [`shared`]: the safety autonomy;
+//! - [`options`]: the controller's options by name (the serde form of its configs);
 //! - [`mlp`]: inference of behaviour-cloned policies exported from torch;
 //! - [`error`]: the one error enum; [`limits`]: the documented input limits.
 
@@ -18,6 +19,7 @@ pub mod lander;
 pub mod layout;
 pub mod limits;
 pub mod mlp;
+pub mod options;
 pub mod rng;
 pub mod rollout;
 pub mod sac;

@@ -12,8 +12,8 @@ use sasc_core::layout::Layout;
 use sasc_core::rollout::Recorder;
 use sasc_core::{Circle, SascError};
 
-use crate::control::PySafetyController;
 use crate::error::IntoPyResult;
+use crate::shared::PySafetyController;
 
 fn shape_str(shape: &[usize]) -> String {
     match shape {

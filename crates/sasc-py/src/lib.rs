@@ -3,12 +3,13 @@
 
 use pyo3::prelude::*;
 
-mod control;
 mod env;
 mod error;
 mod koopman;
 mod layout;
 mod mlp;
+mod shared;
+mod values;
 
 #[pymodule]
 fn _sasc(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -16,7 +17,7 @@ fn _sasc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     layout::register(m)?;
     env::register(m)?;
     koopman::register(m)?;
-    control::register(m)?;
+    shared::register(m)?;
     mlp::register(m)?;
     Ok(())
 }

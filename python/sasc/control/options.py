@@ -1,13 +1,14 @@
 """The keyword options of ``SafetyController``, typed (docs/control.md).
 
-The Rust binding owns the option names (``crates/sasc-py/src/control.rs``: every
-name it accepts, and ``SafetyController(model).config`` reports each with its
-value); :class:`ControllerOptions` gives them types, so that a misspelt or
-mistyped option fails at type-check in every ``**config`` that ends in a
-``SafetyController`` (``SharedControl``, ``SharedControlVector``,
+The Rust core owns the options: they are the serde fields of its four config
+structs (``crates/sasc-core/src/options.rs``), listed with their defaults by
+``SafetyController.options()``. :class:`ControllerOptions` gives them types, so
+that a misspelt or mistyped option fails at type-check in every ``**config``
+that ends in a ``SafetyController`` (``SharedControl``, ``SharedControlVector``,
 ``SafetyAutonomy``, ``SharedPolicy``). ``tests/test_control_options.py`` checks
-the keys against the binding's. At run time the binding refuses an unknown name
-with ``InvalidArgumentError`` listing the accepted ones.
+its keys, order and value types against the core's list, and docs/control.md's
+option table against :func:`markdown_table`. At run time the binding refuses an
+unknown name with ``InvalidArgumentError`` listing the accepted ones.
 """
 
 from __future__ import annotations
@@ -76,4 +77,22 @@ class SharedControlOptions(ControllerOptions, total=False):
     preset: Preset
 
 
-__all__ = ["ControllerOptions", "Nominal", "OnDisagree", "Preset", "SharedControlOptions"]
+def markdown_table() -> str:
+    """docs/control.md's option table, from the core's list: every option with its
+    value in the ``default`` and ``paper`` presets (``None``: off)."""
+    from sasc._sasc import SafetyController
+
+    default, paper = SafetyController.options(), SafetyController.options("paper")
+    rows = ["| option | default | paper |", "|---|---|---|"]
+    rows += [f"| {k} | {default[k]!r} | {paper[k]!r} |" for k in default]
+    return "\n".join(rows)
+
+
+__all__ = [
+    "ControllerOptions",
+    "Nominal",
+    "OnDisagree",
+    "Preset",
+    "SharedControlOptions",
+    "markdown_table",
+]

@@ -5,67 +5,15 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString};
-use sasc_core::allocator::OnDisagree;
-use sasc_core::sac::Nominal;
 use sasc_core::shared::{ControllerConfig, SharedController, PRESETS};
 use sasc_core::{Circle, SafetyContext, SascError};
 
 use crate::error::{to_py, IntoPyResult};
 use crate::koopman::{action_arg, state_arg, F64Array, PyKoopmanModel};
-
-const KEYS: &[&str] = &[
-    "horizon",
-    "gamma",
-    "r",
-    "beta",
-    "max_duration",
-    "backtracks",
-    "omega",
-    "nominal",
-    "search_window",
-    "w_theta",
-    "w_vx",
-    "w_vy",
-    "w_omega",
-    "barrier_weight",
-    "order",
-    "obstacle_scale",
-    "obstacle_speed_scale",
-    "ground_scale",
-    "ground_speed_scale",
-    "edge_scale",
-    "body_radius",
-    "ground_margin",
-    "min_clearance",
-    "hull",
-    "obstacle_distance",
-    "obstacle_clearance",
-    "ground_distance",
-    "edge_distance",
-    "tilt",
-    "edge_tilt",
-    "edge_tilt_distance",
-    "lookahead",
-    "obstacle_lookahead",
-    "recover",
-    "recover_horizon",
-    "recover_margin",
-    "on_disagree",
-];
+use crate::values;
 
 fn bad(name: &str, expected: &str, got: String) -> PyErr {
     to_py(SascError::arg(name, expected, got))
-}
-
-fn opt_f64(v: &Bound<'_, PyAny>, k: &str) -> PyResult<Option<f64>> {
-    if v.is_none() {
-        Ok(None)
-    } else {
-        Ok(Some(
-            v.extract()
-                .map_err(|_| bad(k, "a number or None", v.to_string()))?,
-        ))
-    }
 }
 
 /// Fills `ctx` from the env's ``info["safety_context"]`` dict, reusing its
@@ -157,7 +105,8 @@ pub fn fill_context<'py>(d: &Bound<'py, PyAny>, ctx: &mut SafetyContext) -> PyRe
     Ok(())
 }
 
-/// The core controller of `preset` with `config`'s options laid over it.
+/// The core controller of `preset` with `config`'s options laid over it
+/// (converted through the core's serde schema, `sasc_core::options`).
 fn build(
     model: &PyKoopmanModel,
     preset: &str,
@@ -165,93 +114,9 @@ fn build(
 ) -> PyResult<SharedController> {
     let mut c = ControllerConfig::preset(preset).py()?;
     if let Some(cfg) = config {
-        for (k, v) in cfg.iter() {
-            let k: String = k.extract()?;
-            set_option(&mut c, &k, &v)?;
-        }
+        c = c.with_options(&values::to_map(cfg)?).py()?;
     }
     SharedController::from_config(model.inner.clone(), c).py()
-}
-
-/// A look-ahead in s; None (off) is 0.
-fn lookahead(v: &Bound<'_, PyAny>, k: &str) -> PyResult<f64> {
-    Ok(opt_f64(v, k)?.unwrap_or(0.0))
-}
-
-/// Sets one option by name (the names of `KEYS`).
-fn set_option(c: &mut ControllerConfig, k: &str, v: &Bound<'_, PyAny>) -> PyResult<()> {
-    let num = |v: &Bound<'_, PyAny>| -> PyResult<f64> {
-        v.extract::<f64>()
-            .map_err(|_| bad(k, "a number", v.to_string()))
-    };
-    let (sac, cost, pred, alloc) = (&mut c.sac, &mut c.cost, &mut c.predicate, &mut c.allocator);
-    match k {
-        "horizon" => sac.horizon = num(v)?,
-        "gamma" => sac.gamma = num(v)?,
-        "r" => {
-            let r: Vec<f64> = v
-                .extract()
-                .map_err(|_| bad("r", "two numbers", v.to_string()))?;
-            if r.len() != 2 {
-                return Err(bad("r", "two numbers", format!("{} values", r.len())));
-            }
-            sac.r = [r[0], r[1]];
-        }
-        "beta" => sac.beta = num(v)?,
-        "max_duration" => sac.max_duration = num(v)?,
-        "backtracks" => {
-            sac.backtracks = v
-                .extract()
-                .map_err(|_| bad("backtracks", "an integer >= 0", v.to_string()))?
-        }
-        "omega" => sac.omega = num(v)?,
-        "search_window" => sac.search_window = num(v)?,
-        "nominal" => sac.nominal = Nominal::parse(&v.extract::<String>()?).py()?,
-        "w_theta" => cost.w_theta = num(v)?,
-        "w_vx" => cost.w_vx = num(v)?,
-        "w_vy" => cost.w_vy = num(v)?,
-        "w_omega" => cost.w_omega = num(v)?,
-        "barrier_weight" => cost.barrier_weight = num(v)?,
-        "order" => {
-            cost.order = v
-                .extract()
-                .map_err(|_| bad("order", "an integer", v.to_string()))?
-        }
-        "obstacle_scale" => cost.obstacle_scale = num(v)?,
-        "obstacle_speed_scale" => cost.obstacle_speed_scale = num(v)?,
-        "ground_scale" => cost.ground_scale = num(v)?,
-        "ground_speed_scale" => cost.ground_speed_scale = num(v)?,
-        "edge_scale" => cost.edge_scale = num(v)?,
-        "body_radius" => cost.body_radius = num(v)?,
-        "ground_margin" => cost.ground_margin = num(v)?,
-        "min_clearance" => cost.min_clearance = num(v)?,
-        "hull" => {
-            cost.hull = v
-                .extract()
-                .map_err(|_| bad("hull", "a bool", v.to_string()))?
-        }
-        "obstacle_clearance" => pred.obstacle_clearance = opt_f64(v, k)?,
-        "obstacle_lookahead" => pred.obstacle_lookahead = lookahead(v, k)?,
-        "obstacle_distance" => pred.obstacle_distance = opt_f64(v, k)?,
-        "ground_distance" => pred.ground_distance = opt_f64(v, k)?,
-        "edge_distance" => pred.edge_distance = opt_f64(v, k)?,
-        "tilt" => pred.tilt = opt_f64(v, k)?,
-        "edge_tilt" => pred.edge_tilt = opt_f64(v, k)?,
-        "edge_tilt_distance" => pred.edge_tilt_distance = num(v)?,
-        "lookahead" => pred.lookahead = lookahead(v, k)?,
-        "recover" => pred.recover = opt_f64(v, k)?,
-        "recover_horizon" => pred.recover_horizon = num(v)?,
-        "recover_margin" => pred.recover_margin = num(v)?,
-        "on_disagree" => alloc.on_disagree = OnDisagree::parse(&v.extract::<String>()?).py()?,
-        other => {
-            return Err(bad(
-                other,
-                &format!("one of {}", KEYS.join(", ")),
-                "an unknown option".into(),
-            ));
-        }
-    }
-    Ok(())
 }
 
 /// SaSC: SAC on a Koopman model with the safety-only cost, allocated against
@@ -272,7 +137,8 @@ fn set_option(c: &mut ControllerConfig, k: &str, v: &Bound<'_, PyAny>) -> PyResu
 ///         obstacle_lookahead in s or None for off; recover: s of the
 ///         applied action before the backup, or None; recover_horizon in s,
 ///         recover_margin in m) and on_disagree = "zero" |
-///         "autonomy" | "project". Defaults in docs/control.md.
+///         "autonomy" | "project". Names and defaults: ``SafetyController.options()``
+///         (docs/control.md).
 #[pyclass(name = "SafetyController", module = "sasc._sasc")]
 pub struct PySafetyController {
     inner: SharedController,
@@ -358,54 +224,16 @@ impl PySafetyController {
     /// The full configuration (every option, defaults included).
     #[getter]
     fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        let s = self.inner.sac().config();
-        let c = self.inner.sac().cost();
-        let p = self.inner.predicate();
-        d.set_item("horizon", s.horizon)?;
-        d.set_item("gamma", s.gamma)?;
-        d.set_item("r", s.r.to_vec())?;
-        d.set_item("beta", s.beta)?;
-        d.set_item("max_duration", s.max_duration)?;
-        d.set_item("backtracks", s.backtracks)?;
-        d.set_item("omega", s.omega)?;
-        d.set_item("search_window", s.search_window)?;
-        d.set_item("nominal", s.nominal.as_str())?;
-        for (k, v) in [
-            ("w_theta", c.w_theta),
-            ("w_vx", c.w_vx),
-            ("w_vy", c.w_vy),
-            ("w_omega", c.w_omega),
-            ("barrier_weight", c.barrier_weight),
-            ("obstacle_scale", c.obstacle_scale),
-            ("obstacle_speed_scale", c.obstacle_speed_scale),
-            ("ground_scale", c.ground_scale),
-            ("ground_speed_scale", c.ground_speed_scale),
-            ("edge_scale", c.edge_scale),
-            ("body_radius", c.body_radius),
-            ("ground_margin", c.ground_margin),
-            ("min_clearance", c.min_clearance),
-        ] {
-            d.set_item(k, v)?;
-        }
-        d.set_item("order", c.order)?;
-        d.set_item("hull", c.hull)?;
-        // A look-ahead of 0 is off: reported as None, the value that says so.
-        let off = |v: f64| (v > 0.0).then_some(v);
-        d.set_item("obstacle_clearance", p.obstacle_clearance)?;
-        d.set_item("obstacle_lookahead", off(p.obstacle_lookahead))?;
-        d.set_item("obstacle_distance", p.obstacle_distance)?;
-        d.set_item("ground_distance", p.ground_distance)?;
-        d.set_item("edge_distance", p.edge_distance)?;
-        d.set_item("tilt", p.tilt)?;
-        d.set_item("edge_tilt", p.edge_tilt)?;
-        d.set_item("edge_tilt_distance", p.edge_tilt_distance)?;
-        d.set_item("lookahead", off(p.lookahead))?;
-        d.set_item("recover", p.recover)?;
-        d.set_item("recover_horizon", p.recover_horizon)?;
-        d.set_item("recover_margin", p.recover_margin)?;
-        d.set_item("on_disagree", self.inner.allocator().on_disagree.as_str())?;
-        Ok(d)
+        values::to_py_dict(py, &self.inner.controller_config().options().py()?)
+    }
+
+    /// Every option name with its value in ``preset`` (default "default"),
+    /// in the core's order: the one list of the options.
+    #[staticmethod]
+    #[pyo3(signature = (preset = None))]
+    fn options<'py>(py: Python<'py>, preset: Option<&str>) -> PyResult<Bound<'py, PyDict>> {
+        let c = ControllerConfig::preset(preset.unwrap_or(PRESETS[0])).py()?;
+        values::to_py_dict(py, &c.options().py()?)
     }
 
     /// One shared-control decision.
