@@ -115,7 +115,7 @@ def main() -> None:
 
     def core_step():
         k[0] = (k[0] + 1) % len(a64)
-        return core.step(a64[k[0]])[2] is not None
+        return core.step(a64[k[0]])[2]
 
     batch_actions = {n: rng.uniform(-1, 1, (16, n, 2)) for n in (64, 256, 1024)}
     vec_actions = rng.uniform(-1, 1, (16, args.vec_n, 2)).astype(np.float32)

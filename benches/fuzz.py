@@ -189,7 +189,7 @@ def main() -> None:
             out = core.step(a)
             steps += 1
             _check_finite("step", out[0], a)
-            if out[2] is not None:
+            if out[2]:
                 core.reset(int(rng.integers(0, 2**63)))
         except SascError as e:
             refused["action"] += 1
@@ -199,7 +199,7 @@ def main() -> None:
             s = state(rng)
             calls["state"] += 1
             try:
-                _check_finite("reset_to", core.reset_to(int(rng.integers(0, 99)), s), s)
+                _check_finite("reset", core.reset(int(rng.integers(0, 99)), s)[0], s)
             except SascError:
                 refused["state"] += 1
                 core.reset(int(rng.integers(0, 2**63)))

@@ -71,12 +71,12 @@ def test_cores_copy_as_fresh_episodes_that_step_identically():
     core = LanderCore(preset_layout("moving"))
     back = pickle.loads(pickle.dumps(core))
     assert back.layout_json == core.layout_json
-    a, b = core.gym_reset(11), back.gym_reset(11)
+    a, b = core.reset(11), back.reset(11)
     np.testing.assert_array_equal(a[0], b[0])
     for k in range(30):
         main, side = np.sin(0.3 * k), np.cos(0.2 * k)
         act = np.array([main, side])
-        sa, sb = core.gym_step(act), back.gym_step(act)
+        sa, sb = core.step(act), back.step(act)
         np.testing.assert_array_equal(sa[0], sb[0])
     batch = BatchLander(preset_layout("open"), 3, 5, None, 50)
     twin = copy.deepcopy(batch)

@@ -161,7 +161,7 @@ def test_batch_envs_equal_single_cores_with_the_same_seeds():
     b = _sasc.BatchLander(layout, n, 123)
     seeds = b.episode_seeds()
     cores = [_sasc.LanderCore(layout) for _ in range(n)]
-    states = np.array([c.reset(int(s)) for c, s in zip(cores, seeds, strict=True)])
+    states = np.array([(c.reset(int(s)), c.state)[1] for c, s in zip(cores, seeds, strict=True)])
     np.testing.assert_array_equal(states, b.states())
     rng = np.random.default_rng(1)
     live = np.ones(n, dtype=bool)
@@ -169,7 +169,8 @@ def test_batch_envs_equal_single_cores_with_the_same_seeds():
         a = rng.uniform(-1, 1, (n, 2))
         bs, br, codes, trunc, term = b.step(a)
         for i in np.flatnonzero(live):
-            s, r, outcome, *_ = cores[i].step(a[i])
+            _, r, _, info = cores[i].step(a[i])
+            s, outcome = cores[i].state, info["outcome"]
             np.testing.assert_array_equal(term[i], s)
             assert br[i] == r
             assert codes[i] == sasc.envs.OUTCOMES.index(outcome)

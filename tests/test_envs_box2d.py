@@ -31,7 +31,7 @@ def _fly_box2d(core: _sasc.LanderCore, actions: np.ndarray) -> np.ndarray:
     env.reset(seed=0)
 
     def place():
-        hx, hy, ha = core.hull_pose()
+        hx, hy, ha = core.scene()["hull_pose"]
         env.lander.position = (hx, hy)
         env.lander.angle = ha
         env.lander.linearVelocity = (0.0, 0.0)
@@ -68,10 +68,10 @@ def test_trajectories_agree_with_box2d_for_two_seconds():
     config = '{"physics": {"dispersion": false, "initial_random": 0.0}}'
     core = _sasc.LanderCore(_sasc.preset_layout("open"), config)
     # Box2D's world is 20 m x 13.3 m with terrain below y = 6.7: start high.
-    core.reset_to(0, np.array([10.0, 9.0, 0.0, 0.0, 0.0, 0.0]))
+    core.reset(0, np.array([10.0, 9.0, 0.0, 0.0, 0.0, 0.0]))
     actions = _actions()
     ref = _fly_box2d(core, actions)
-    ours = np.array([core.step(a)[0] for a in actions])
+    ours = np.array([(core.step(a), core.state)[1] for a in actions])
     err = np.abs(ours - ref)
     pos = np.hypot(err[:, 0], err[:, 1])
     # Agreement after 1 s and 2 s (100 steps): position (m), angle (rad).

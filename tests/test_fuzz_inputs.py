@@ -163,7 +163,7 @@ def test_fuzzed_layouts_validate_or_are_refused(layout):
     for _ in range(5):
         out = core.step(np.array([0.5, 0.0]))
         assert np.all(np.isfinite(out[0]))
-        if out[2] is not None:
+        if out[2]:
             break
 
 

@@ -269,3 +269,20 @@ def test_calibrated_naive_population_matches_the_paper_user_only_block():
     for env, tol in (("open", 0.2), ("moving", 0.2), ("passage", 0.15)):
         assert abs(s[env] - TARGETS[env]) <= tol, (env, s, se)
     assert all(0.0 <= v < 0.2 for v in se.values()), se
+
+
+def test_engine_power_is_the_cores_rule_bit_for_bit():
+    # Every Python user (operators, adapters, the pymunk twin, rewards) goes through
+    # sasc._sasc.action_to_engine; this pins it to the env's physics, which applies the
+    # same core function, and to Gymnasium's documented mapping.
+    import numpy as np
+    from sasc import _sasc
+    from sasc.control.adapters import box2d_engine
+
+    edges = [0.0, -0.0, 0.5, -0.5, 1.0, -1.0, np.nextafter(0.5, 1), np.nextafter(-0.5, -1)]
+    for main in [*np.linspace(-1.5, 1.5, 61), *edges]:
+        for side in [*np.linspace(-1.5, 1.5, 61), *edges]:
+            pm = (min(main, 1.0) + 1.0) * 0.5 if main > 0.0 else 0.0
+            ps = float(np.sign(side) * min(abs(side), 1.0)) if abs(side) > 0.5 else 0.0
+            assert _sasc.action_to_engine(main, side) == engine_power(main, side) == (pm, ps)
+            assert box2d_engine(np.array([main, side])).tolist() == [pm, ps]

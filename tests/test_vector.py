@@ -112,7 +112,7 @@ def test_seeded_vector_episodes_equal_single_cores_step_by_step():
     vec.reset(seed=4)
     seeds = vec.batch.episode_seeds()
     cores = [sasc._sasc.LanderCore(vec.layout.to_json()) for _ in seeds]
-    states = [c.reset(int(s)) for c, s in zip(cores, seeds, strict=True)]
+    states = [(c.reset(int(s)), c.state)[1] for c, s in zip(cores, seeds, strict=True)]
     np.testing.assert_array_equal(np.array(states), vec.batch.states())
     rng = np.random.default_rng(3)
     for _ in range(25):
@@ -120,7 +120,7 @@ def test_seeded_vector_episodes_equal_single_cores_step_by_step():
         obs, r, *_ = vec.step(a)
         for i, core in enumerate(cores):
             s, ri, *_ = core.step(a[i])
-            np.testing.assert_array_equal(obs[i], s.astype(np.float32))
+            np.testing.assert_array_equal(obs[i], s)
             assert r[i] == ri
 
 

@@ -19,6 +19,7 @@ __all__ = [
     "KoopmanModel",
     "LanderCore",
     "MlpPolicy",
+    "action_to_engine",
     "limits",
     "SafetyController",
     "preset_layout",
@@ -37,13 +38,20 @@ def validate_layout(json: str) -> None:
 def limits() -> dict[str, float]:
     """The documented input limits of the core by name (docs/limits.md)."""
 
+def action_to_engine(main: float, side: float) -> tuple[float, float]:
+    """The env's engine command (main power, signed side power) for a stick command."""
+
 @final
 class LanderCore:
     """One lander episode; states are [x, y, theta, vx, vy, omega] of the hull COM."""
 
     def __new__(cls, layout_json: str, config_json: str | None = None) -> Self: ...
-    def reset(self, seed: int) -> NDArray[np.float64]: ...  # (6,)
-    def reset_to(self, seed: int, state: ArrayLike) -> NDArray[np.float64]: ...  # (6,)
+    def reset(
+        self, seed: int, initial_state: ArrayLike | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        """(observation float32 (6,), info) as LanderEnv.reset; the float64 state is `state`."""
+    def step(self, action: ArrayLike) -> tuple[NDArray[np.float32], float, bool, dict[str, Any]]:
+        """One step: (observation float32 (6,), reward, terminated, info); fresh arrays."""
     def record_start(self, max_steps: int) -> None:
         """Start recording at the current (just reset) instant; max_steps >= 1."""
     def step_record(
@@ -57,27 +65,6 @@ class LanderCore:
         """Current obstacles as (cx, cy, r, vx, vy) tuples."""
     def record_finish(self) -> dict[str, NDArray[Any]]:
         """t, states, u_h, u_a, u, mode, obstacles (NaN-padded), clearance."""
-    def gym_reset(
-        self, seed: int, initial_state: ArrayLike | None = None
-    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
-        """reset or reset_to, returning (observation float32 (6,), info) as LanderEnv.reset."""
-    def gym_step(
-        self, action: ArrayLike
-    ) -> tuple[NDArray[np.float32], float, bool, dict[str, Any]]:
-        """One step: (observation float32 (6,), reward, terminated, info); fresh arrays."""
-    def step(
-        self, action: ArrayLike
-    ) -> tuple[
-        NDArray[np.float64],  # state (6,)
-        float,  # reward
-        str | None,  # outcome
-        NDArray[np.float64],  # engine (2,) applied command
-        float,  # time (s)
-        tuple[bool, bool],  # leg contacts (left, right)
-        float,  # clearance (inf without obstacles)
-        NDArray[np.float64],  # obstacles (k, 5): cx, cy, r, vx, vy
-        NDArray[np.float64] | None,  # nearest obstacle (5,)
-    ]: ...
     @property
     def state(self) -> NDArray[np.float64]: ...
     @property
@@ -99,9 +86,6 @@ class LanderCore:
     def scene(self) -> dict[str, Any]:
         """What the renderer draws: hull (6, 2), legs (2, 4, 2), obstacles (k, 5), engine,
         hull_pose."""
-    def hull_polygon(self) -> NDArray[np.float64]: ...  # (6, 2) world coordinates
-    def leg_polygons(self) -> NDArray[np.float64]: ...  # (2, 4, 2) [left, right]
-    def hull_pose(self) -> tuple[float, float, float]: ...  # Box2D body origin x, y, angle
     def leg_poses(self) -> NDArray[np.float64]: ...  # (2, 3) x, y, angle
 
 @final

@@ -537,6 +537,13 @@ impl LanderEnv {
         }
     }
 
+    /// The obstacle whose surface is closest to the hull's centre of mass now
+    /// (the rule of [`crate::scene::nearest`]); None without obstacles.
+    pub fn nearest_obstacle(&self) -> Option<Circle> {
+        let s = self.state();
+        crate::scene::nearest(self.obstacles_iter(), [s[0], s[1]], 0.0).map(|(c, _)| *c)
+    }
+
     /// Distance from the hull polygon to the nearest obstacle surface (m);
     /// infinite without obstacles, negative when overlapping.
     pub fn clearance(&self) -> f64 {

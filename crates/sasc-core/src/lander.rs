@@ -416,11 +416,12 @@ impl Lander {
         let tip = (angle.sin(), angle.cos());
         let side = (-tip.1, tip.0);
         let (d0, d1) = (dispersion[0], dispersion[1]);
-        let mut engine = [0.0, 0.0];
+        // The one action -> engine rule; zero power means the engine is off.
+        let engine = crate::sac::action_to_engine(&action);
         let (main_power, side_power) = (self.main_power, self.side_power);
         let body = &mut self.world.bodies[self.hull];
-        if action[0] > 0.0 {
-            let m_power = (action[0].clamp(0.0, 1.0) + 1.0) * 0.5;
+        if engine[0] > 0.0 {
+            let m_power = engine[0];
             let ox = tip.0 * (MAIN_ENGINE_Y_LOCATION / SCALE + 2.0 * d0) + side.0 * d1;
             let oy = -tip.1 * (MAIN_ENGINE_Y_LOCATION / SCALE + 2.0 * d0) - side.1 * d1;
             let p = main_power * m_power;
@@ -431,11 +432,10 @@ impl Lander {
                 v(pos[0] + ox, pos[1] + oy),
                 true,
             );
-            engine[0] = m_power;
         }
-        if action[1].abs() > 0.5 {
-            let direction = action[1].signum();
-            let s_power = action[1].abs().clamp(0.5, 1.0);
+        if engine[1] != 0.0 {
+            let direction = engine[1].signum();
+            let s_power = engine[1].abs();
             let lat = 3.0 * d1 + direction * SIDE_ENGINE_AWAY / SCALE;
             let ox = tip.0 * d0 + side.0 * lat;
             let oy = -tip.1 * d0 - side.1 * lat;
@@ -445,7 +445,6 @@ impl Lander {
             let py = pos[1] + oy + tip.1 * SIDE_ENGINE_HEIGHT / SCALE;
             let p = side_power * s_power;
             body.add_force_at_point(v(-ox * p * FPS, -oy * p * FPS), v(px, py), true);
-            engine[1] = direction * s_power;
         }
         engine
     }

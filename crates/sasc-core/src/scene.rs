@@ -106,9 +106,19 @@ impl SafetyContext {
     /// The obstacle whose surface is closest to `p` at time offset `dt`,
     /// with that clearance.
     pub fn nearest_obstacle(&self, p: [f64; 2], dt: f64) -> Option<(&Circle, f64)> {
-        self.obstacles
-            .iter()
-            .map(|c| (c, c.clearance(p, dt)))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
+        nearest(&self.obstacles, p, dt)
     }
+}
+
+/// The one nearest-obstacle rule: the circle whose surface is closest to `p`
+/// at time offset `dt`, with that clearance; the first of equals.
+pub fn nearest<'a>(
+    circles: impl IntoIterator<Item = &'a Circle>,
+    p: [f64; 2],
+    dt: f64,
+) -> Option<(&'a Circle, f64)> {
+    circles
+        .into_iter()
+        .map(|c| (c, c.clearance(p, dt)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
 }

@@ -2,7 +2,7 @@
 
 use numpy::ndarray::Array2;
 use numpy::prelude::*;
-use numpy::{PyArray1, PyArray2, PyReadonlyArrayDyn};
+use numpy::{PyArray1, PyArray2};
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
@@ -10,157 +10,12 @@ use sasc_core::batch::{Autoreset, BatchEnv, BatchStep};
 use sasc_core::env::{EnvConfig, LanderEnv};
 use sasc_core::layout::Layout;
 use sasc_core::rollout::Recorder;
-use sasc_core::{Circle, SascError};
+use sasc_core::SascError;
 
+use crate::arrays::{array2, array_nd, circle_row, circles_array, read_action, read_f64};
 use crate::error::IntoPyResult;
+use crate::scene::{context_dict, scene_dict};
 use crate::shared::PySafetyController;
-
-fn shape_str(shape: &[usize]) -> String {
-    match shape {
-        [n] => format!("({n},)"),
-        s => format!(
-            "({})",
-            s.iter()
-                .map(|d| d.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    }
-}
-
-/// Numpy dtype kinds that convert to float64 without losing meaning: bool,
-/// signed and unsigned integers, floats. Strings ("0.5"), datetimes and
-/// complex numbers (numpy would drop the imaginary part) are refused.
-const REAL_KINDS: &str = "biuf";
-
-/// Reads a float64 array of exactly `shape` (copied), converting other real
-/// dtypes/sequences through `numpy.asarray`; errors name the argument.
-fn read_f64(obj: &Bound<'_, PyAny>, name: &str, shape: &[usize]) -> PyResult<Vec<f64>> {
-    let arr: PyReadonlyArrayDyn<'_, f64> = match obj.extract() {
-        Ok(a) => a,
-        Err(_) => {
-            let expected = || {
-                format!(
-                    "a real (bool/int/float) array of shape {}",
-                    shape_str(shape)
-                )
-            };
-            let refuse = |got: String| crate::error::to_py(SascError::arg(name, expected(), got));
-            let repr = || {
-                obj.repr()
-                    .map(|r| r.to_string())
-                    .unwrap_or_else(|_| "an unconvertible object".to_string())
-            };
-            let np = obj.py().import("numpy")?;
-            let raw = np
-                .call_method1("asarray", (obj,))
-                .map_err(|_| refuse(repr()))?;
-            let kind: String = raw.getattr("dtype")?.getattr("kind")?.extract()?;
-            if !REAL_KINDS.contains(kind.as_str()) {
-                let dtype = raw.getattr("dtype")?.str()?.to_string();
-                return Err(refuse(format!("dtype {dtype}: {}", repr())));
-            }
-            let conv = raw
-                .call_method1("astype", ("float64",))
-                .map_err(|_| refuse(repr()))?;
-            conv.extract()?
-        }
-    };
-    if arr.shape() != shape {
-        return Err(crate::error::to_py(SascError::arg(
-            name,
-            format!("shape {}", shape_str(shape)),
-            shape_str(arr.shape()),
-        )));
-    }
-    Ok(arr.as_array().iter().copied().collect())
-}
-
-/// Reads a 2-element action. Fast path (no conversion, no copy of the array
-/// object): a 1-D float32/float64 numpy array of length 2; everything else
-/// goes through [`read_f64`] (same conversions and error messages).
-fn read_action(obj: &Bound<'_, PyAny>) -> PyResult<[f64; 2]> {
-    if let Ok(a) = obj.cast::<PyArray1<f32>>() {
-        if a.len() == 2 {
-            if let (Some(x), Some(y)) = (a.get_owned([0]), a.get_owned([1])) {
-                // float32 -> float64 widening is exact (as numpy's astype).
-                return Ok([x as f64, y as f64]);
-            }
-        }
-    } else if let Ok(a) = obj.cast::<PyArray1<f64>>() {
-        if a.len() == 2 {
-            if let (Some(x), Some(y)) = (a.get_owned([0]), a.get_owned([1])) {
-                return Ok([x, y]);
-            }
-        }
-    }
-    let a = read_f64(obj, "action", &[2])?;
-    Ok([a[0], a[1]])
-}
-
-/// A fresh C-contiguous float64 array of shape (rows, cols) holding `data`.
-fn array2<'py>(
-    py: Python<'py>,
-    rows: usize,
-    cols: usize,
-    data: &[f64],
-) -> Bound<'py, PyArray2<f64>> {
-    debug_assert_eq!(data.len(), rows * cols);
-    // SAFETY: the array was just created (nobody else sees it), is
-    // C-contiguous and has exactly rows * cols elements, all written here.
-    unsafe {
-        let a = PyArray2::<f64>::new(py, [rows, cols], false);
-        std::ptr::copy_nonoverlapping(data.as_ptr(), a.data(), data.len());
-        a
-    }
-}
-
-fn circle_row(c: &Circle) -> [f64; 5] {
-    [
-        c.center[0],
-        c.center[1],
-        c.radius,
-        c.velocity[0],
-        c.velocity[1],
-    ]
-}
-
-fn circles_array<'py>(py: Python<'py>, cs: &[Circle]) -> Bound<'py, PyArray2<f64>> {
-    let flat: Vec<f64> = cs.iter().flat_map(circle_row).collect();
-    array2(py, cs.len(), 5, &flat)
-}
-
-/// dict(ground_y, bounds (4,), obstacles (k, 5)): what the safety autonomy sees.
-fn context_dict<'py>(py: Python<'py>, env: &LanderEnv) -> PyResult<Bound<'py, PyDict>> {
-    let ctx = env.safety_context();
-    let d = PyDict::new(py);
-    d.set_item("ground_y", ctx.ground_y)?;
-    d.set_item("bounds", PyArray1::from_slice(py, &ctx.bounds))?;
-    d.set_item("obstacles", circles_array(py, &ctx.obstacles))?;
-    Ok(d)
-}
-
-/// What the renderer draws: hull (6, 2), legs (2, 4, 2), obstacles (k, 5),
-/// engine (2,), hull_pose (x, y, angle).
-fn scene_dict<'py>(py: Python<'py>, env: &LanderEnv) -> PyResult<Bound<'py, PyDict>> {
-    let lander = env.lander();
-    let hull: Vec<f64> = lander.hull_world().iter().flatten().copied().collect();
-    let legs: Vec<f64> = lander
-        .legs_world()
-        .iter()
-        .flatten()
-        .flatten()
-        .copied()
-        .collect();
-    let (o, a) = lander.hull_origin();
-    let d = PyDict::new(py);
-    d.set_item("hull", array2(py, 6, 2, &hull))?;
-    d.set_item("legs", PyArray1::from_vec(py, legs).reshape([2, 4, 2])?)?;
-    d.set_item("obstacles", circles_array(py, &env.obstacles()))?;
-    d.set_item("engine", PyArray1::from_slice(py, &env.engine()))?;
-    d.set_item("hull_pose", (o[0], o[1], a))?;
-    Ok(d)
-}
 
 /// What `LanderCore.step_record` returns: (state, time, outcome, airborne,
 /// u_main, u_side), plain floats so the Python loop builds no arrays.
@@ -195,12 +50,12 @@ pub struct LanderCore {
 
 impl LanderCore {
     /// Gymnasium's info dict (docs/CONTRACTS.md keys), every array fresh so
-    /// that callers may keep infos. `nearest` is the nearest obstacle's row.
+    /// that callers may keep infos. Built here rather than in Python: the
+    /// Python-built dict made `LanderEnv.step` 8.3 -> 9.1 us.
     fn info<'py>(
         &self,
         py: Python<'py>,
         outcome: Option<&'static str>,
-        nearest: Option<[f64; 5]>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let env = &self.env;
         let lay = env.layout();
@@ -217,7 +72,8 @@ impl LanderCore {
         d.set_item(intern!(py, "obstacles"), array2(py, obs.len(), 5, &flat))?;
         d.set_item(
             intern!(py, "nearest_obstacle"),
-            nearest.map(|r| PyArray1::from_slice(py, &r)),
+            env.nearest_obstacle()
+                .map(|c| PyArray1::from_slice(py, &circle_row(&c))),
         )?;
         d.set_item(intern!(py, "clearance"), env.clearance())?;
         d.set_item(intern!(py, "leg_contacts"), (lc[0], lc[1]))?;
@@ -229,20 +85,6 @@ impl LanderCore {
         d.set_item(intern!(py, "finish_x"), lay.finish_x)?;
         d.set_item(intern!(py, "layout"), self.name.bind(py))?;
         Ok(d)
-    }
-
-    /// The row (cx, cy, r, vx, vy) of the obstacle whose surface is closest to
-    /// `p`: the rule of `SafetyContext::nearest_obstacle` (first of equals),
-    /// without cloning the obstacle list.
-    fn nearest_row(&self, p: [f64; 2]) -> Option<[f64; 5]> {
-        let mut nearest: Option<([f64; 5], f64)> = None;
-        for c in self.env.obstacles() {
-            let d = c.clearance(p, 0.0);
-            if nearest.is_none_or(|(_, b)| d.total_cmp(&b).is_lt()) {
-                nearest = Some((circle_row(&c), d));
-            }
-        }
-        nearest.map(|n| n.0)
     }
 
     fn obs<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
@@ -276,82 +118,44 @@ impl LanderCore {
         Ok((slf.get_type().into_any(), args))
     }
 
-    /// gym_reset(seed: int, initial_state: ndarray (6,) | None = None)
+    /// reset(seed: int, initial_state: ndarray (6,) | None = None)
     /// -> (obs float32 (6,), info: dict)
     ///
-    /// `reset(seed)` (or `reset_to(seed, initial_state)`) with the
-    /// observation and info of `sasc.envs.LanderEnv.reset`.
+    /// Starts an episode drawn from `seed` (exactly at `initial_state` if
+    /// given), with the observation and info of `sasc.envs.LanderEnv.reset`.
+    /// The float64 state is `state`.
     #[pyo3(signature = (seed, initial_state = None))]
-    fn gym_reset<'py>(
+    fn reset<'py>(
         &mut self,
         py: Python<'py>,
         seed: u64,
         initial_state: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let state = match initial_state {
+        match initial_state {
             Some(st) => {
                 let s = read_f64(st, "initial_state", &[6])?;
-                let s: [f64; 6] = s.try_into().expect("length checked");
-                self.env.reset_to(seed, &s).py()?
+                let s: [f64; 6] = s.try_into().map_err(|_| {
+                    crate::error::arg_err("initial_state", "6 values", "another length")
+                })?;
+                self.env.reset_to(seed, &s).py()?;
             }
-            None => self.env.reset(seed),
-        };
-        // Nearest by hypot, as the Python env computed it (first of equals).
-        let mut nearest: Option<([f64; 5], f64)> = None;
-        for c in self.env.obstacles() {
-            let d = (c.center[0] - state[0]).hypot(c.center[1] - state[1]) - c.radius;
-            if nearest.is_none_or(|(_, b)| d < b) {
-                nearest = Some((circle_row(&c), d));
+            None => {
+                self.env.reset(seed);
             }
         }
-        let info = self.info(py, None, nearest.map(|n| n.0))?;
+        let info = self.info(py, None)?;
         (self.obs(py), info).into_pyobject(py)
     }
 
-    /// gym_step(action: ndarray (2,)) -> (obs float32 (6,), reward: float,
+    /// step(action: ndarray (2,)) -> (obs float32 (6,), reward: float,
     /// terminated: bool, info: dict)
     ///
     /// One step with the return values of `sasc.envs.LanderEnv.step` (less
     /// `truncated`), built in one call: fresh arrays every call, so callers
-    /// may keep observations and infos. Errors as `step`.
-    fn gym_step<'py>(
-        &mut self,
-        py: Python<'py>,
-        action: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyTuple>> {
-        let a = read_action(action)?;
-        let r = self.env.step(a).py()?;
-        let nearest = self.nearest_row([r.state[0], r.state[1]]);
-        let info = self.info(py, r.outcome.map(|o| o.as_str()), nearest)?;
-        (self.obs(py), r.reward, r.outcome.is_some(), info).into_pyobject(py)
-    }
-
-    /// reset(seed: int) -> ndarray (6,): start an episode drawn from `seed`.
-    fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.env.reset(seed))
-    }
-
-    /// reset_to(seed: int, state: ndarray (6,)) -> ndarray (6,): start at `state`.
-    fn reset_to<'py>(
-        &mut self,
-        py: Python<'py>,
-        seed: u64,
-        state: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let s = read_f64(state, "initial_state", &[6])?;
-        let s: [f64; 6] = s.try_into().expect("length checked");
-        Ok(PyArray1::from_slice(py, &self.env.reset_to(seed, &s).py()?))
-    }
-
-    /// step(action: ndarray (2,)) -> (state (6,), reward, outcome: str | None,
-    /// engine (2,), time, leg_contacts (bool, bool), clearance, obstacles (k, 5),
-    /// nearest_obstacle (5,) | None)
-    ///
-    /// Everything the Python env's `info` needs in one call. The nearest
-    /// obstacle is the one whose surface is closest to the hull's centre.
-    /// Raises `InvalidArgumentError` (ValueError) for a wrong shape or
-    /// non-finite action (the env is left untouched) and `StateError` after
-    /// the episode ended.
+    /// may keep observations and infos. The float64 state is `state`. Raises
+    /// `InvalidArgumentError` (ValueError) for a wrong shape or non-finite
+    /// action (the env is left untouched) and `StateError` after the episode
+    /// ended.
     fn step<'py>(
         &mut self,
         py: Python<'py>,
@@ -359,23 +163,8 @@ impl LanderCore {
     ) -> PyResult<Bound<'py, PyTuple>> {
         let a = read_action(action)?;
         let r = self.env.step(a).py()?;
-        let lc = self.env.leg_contacts();
-        let obstacles = self.env.obstacles();
-        let nearest = self
-            .nearest_row([r.state[0], r.state[1]])
-            .map(|row| PyArray1::from_slice(py, &row));
-        (
-            PyArray1::from_slice(py, &r.state),
-            r.reward,
-            r.outcome.map(|o| o.as_str()),
-            PyArray1::from_slice(py, &r.engine),
-            self.env.time(),
-            (lc[0], lc[1]),
-            self.env.clearance(),
-            circles_array(py, &obstacles),
-            nearest,
-        )
-            .into_pyobject(py)
+        let info = self.info(py, r.outcome.map(|o| o.as_str()))?;
+        (self.obs(py), r.reward, r.outcome.is_some(), info).into_pyobject(py)
     }
 
     /// record_start(max_steps: int): start recording the episode at the current
@@ -413,19 +202,15 @@ impl LanderCore {
         ))
     }
 
-    /// Obstacles now in the world as a list of (cx, cy, r, vx, vy) tuples.
+    /// Obstacles now in the world as a list of (cx, cy, r, vx, vy) tuples
+    /// (the study's loop reads them as plain floats).
     fn obstacle_list(&self) -> Vec<(f64, f64, f64, f64, f64)> {
         self.env
             .obstacles()
             .iter()
             .map(|c| {
-                (
-                    c.center[0],
-                    c.center[1],
-                    c.radius,
-                    c.velocity[0],
-                    c.velocity[1],
-                )
+                let r = circle_row(c);
+                (r[0], r[1], r[2], r[3], r[4])
             })
             .collect()
     }
@@ -436,22 +221,14 @@ impl LanderCore {
         let r = &self.rec;
         let n = r.n_steps();
         let d = PyDict::new(py);
-        let rows = |v: &[f64], m: usize, c: usize| {
-            Array2::from_shape_vec((m, c), v.to_vec())
-                .expect("recorder shapes")
-                .into_pyarray(py)
-        };
         d.set_item("t", PyArray1::from_slice(py, r.t()))?;
-        d.set_item("states", rows(r.states(), n + 1, 6))?;
-        d.set_item("u_h", rows(r.u_h(), n, 2))?;
-        d.set_item("u_a", rows(r.u_a(), n, 2))?;
-        d.set_item("u", rows(r.u(), n, 2))?;
+        d.set_item("states", array2(py, n + 1, 6, r.states()))?;
+        d.set_item("u_h", array2(py, n, 2, r.u_h()))?;
+        d.set_item("u_a", array2(py, n, 2, r.u_a()))?;
+        d.set_item("u", array2(py, n, 2, r.u()))?;
         d.set_item("mode", PyArray1::from_slice(py, r.mode()))?;
         let (k, obs) = r.padded_obstacles();
-        d.set_item(
-            "obstacles",
-            PyArray1::from_vec(py, obs).reshape([n + 1, k, 5])?,
-        )?;
+        d.set_item("obstacles", array_nd(py, &[n + 1, k, 5], obs)?)?;
         d.set_item("clearance", PyArray1::from_slice(py, r.clearance()))?;
         Ok(d)
     }
@@ -514,34 +291,12 @@ impl LanderCore {
         self.env.layout().to_json()
     }
 
-    /// Hull polygon in world coordinates (6, 2).
-    fn hull_polygon<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
-        let p = self.env.lander().hull_world();
-        Array2::from_shape_vec((6, 2), p.iter().flatten().copied().collect())
-            .expect("6 x 2")
-            .into_pyarray(py)
-    }
-
-    /// Leg boxes' corners in world coordinates (2, 4, 2), [left, right].
-    fn leg_polygons<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let p = self.env.lander().legs_world();
-        let flat: Vec<f64> = p.iter().flatten().flatten().copied().collect();
-        Ok(PyArray1::from_vec(py, flat).reshape([2, 4, 2])?.into_any())
-    }
-
-    /// Hull origin (Box2D's body position) and angle: (x, y, angle).
-    fn hull_pose(&self) -> (f64, f64, f64) {
-        let (o, a) = self.env.lander().hull_origin();
-        (o[0], o[1], a)
-    }
-
-    /// Leg centres and angles (2, 3): x, y, angle, [left, right].
+    /// Leg centres and angles (2, 3): x, y, angle, [left, right] (to place
+    /// Box2D's bodies where ours are, tests/test_envs_box2d.py).
     fn leg_poses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let p = self.env.lander().leg_poses();
-        let flat = vec![p[0].0[0], p[0].0[1], p[0].1, p[1].0[0], p[1].0[1], p[1].1];
-        Array2::from_shape_vec((2, 3), flat)
-            .expect("2 x 3")
-            .into_pyarray(py)
+        let flat = [p[0].0[0], p[0].0[1], p[0].1, p[1].0[0], p[1].0[1], p[1].1];
+        array2(py, 2, 3, &flat)
     }
 
     /// Total mass of hull and legs (kg).

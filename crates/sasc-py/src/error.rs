@@ -37,6 +37,11 @@ pub fn to_py(err: CoreError) -> PyErr {
     })
 }
 
+/// An `InvalidArgumentError` naming the argument, what it takes and what it got.
+pub fn arg_err(name: &str, expected: impl Into<String>, got: impl Into<String>) -> PyErr {
+    to_py(CoreError::arg(name, expected, got))
+}
+
 /// `?`-friendly conversion: `core_call().py()?`.
 pub trait IntoPyResult<T> {
     fn py(self) -> PyResult<T>;

@@ -2,120 +2,17 @@
 
 use std::sync::Arc;
 
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use sasc_core::koopman::{basis_by_name, Edmd, KoopmanModel, ModelInput};
 use sasc_core::{SascError, State};
 
-use crate::error::IntoPyResult;
-
-/// A C-contiguous float64 copy-or-view of any array-like, with its shape.
-pub struct F64Array<'py> {
-    arr: Bound<'py, PyArrayDyn<f64>>,
-    pub shape: Vec<usize>,
-}
-
-impl<'py> F64Array<'py> {
-    /// Converts `obj` with `numpy.ascontiguousarray(obj, dtype=float64)`.
-    pub fn new(obj: &Bound<'py, PyAny>, name: &str) -> PyResult<Self> {
-        // Already a C-contiguous float64 array: a view, without the numpy
-        // call (a few us per argument on the per-step decide path).
-        if let Ok(arr) = obj.cast::<PyArrayDyn<f64>>() {
-            if arr.is_c_contiguous() {
-                let shape = arr.shape().to_vec();
-                return Ok(F64Array {
-                    arr: arr.clone(),
-                    shape,
-                });
-            }
-        }
-        let np = obj.py().import("numpy")?;
-        let kw = PyDict::new(obj.py());
-        kw.set_item("dtype", "float64")?;
-        let conv = np
-            .getattr("ascontiguousarray")?
-            .call((obj,), Some(&kw))
-            .map_err(|e| {
-                crate::error::to_py(SascError::arg(name, "a numeric array", e.to_string()))
-            })?;
-        let arr = conv.cast_into::<PyArrayDyn<f64>>().map_err(|e| {
-            crate::error::to_py(SascError::arg(name, "a float64 array", e.to_string()))
-        })?;
-        let shape = arr.shape().to_vec();
-        Ok(F64Array { arr, shape })
-    }
-
-    /// Requires shape (rows, cols) (`cols` fixed, `rows` any); returns rows.
-    pub fn expect_2d(&self, name: &str, cols: usize) -> PyResult<usize> {
-        if self.shape.len() == 2 && self.shape[1] == cols {
-            Ok(self.shape[0])
-        } else {
-            Err(crate::error::to_py(SascError::arg(
-                name,
-                format!("an array of shape (n, {cols})"),
-                format!("shape {:?}", self.shape),
-            )))
-        }
-    }
-
-    /// Requires a vector of `len` values.
-    pub fn expect_1d(&self, name: &str, len: usize) -> PyResult<()> {
-        if self.shape == [len] {
-            Ok(())
-        } else {
-            Err(crate::error::to_py(SascError::arg(
-                name,
-                format!("an array of shape ({len},)"),
-                format!("shape {:?}", self.shape),
-            )))
-        }
-    }
-
-    /// The data, row-major.
-    pub fn to_vec(&self) -> Vec<f64> {
-        self.arr.readonly().as_slice().expect("contiguous").to_vec()
-    }
-
-    /// Runs `f` on the data slice.
-    pub fn with_slice<T>(&self, f: impl FnOnce(&[f64]) -> T) -> T {
-        let ro = self.arr.readonly();
-        f(ro.as_slice().expect("contiguous"))
-    }
-}
+use crate::arrays::{action_arg, array2, state_arg, F64Array};
+use crate::error::{arg_err, IntoPyResult};
 
 /// Two arrays returned together (A, B).
 type Pair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
-
-/// A state vector (6,) from any array-like.
-pub fn state_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<State> {
-    let a = F64Array::new(obj, name)?;
-    a.expect_1d(name, 6)?;
-    let v = a.to_vec();
-    sasc_core::error::ensure_finite(name, &v).py()?;
-    Ok(v.try_into().expect("6 values"))
-}
-
-/// An action vector (2,) from any array-like.
-pub fn action_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 2]> {
-    let a = F64Array::new(obj, name)?;
-    a.expect_1d(name, 2)?;
-    let v = a.to_vec();
-    sasc_core::error::ensure_finite(name, &v).py()?;
-    Ok([v[0], v[1]])
-}
-
-fn array2<'py>(
-    py: Python<'py>,
-    rows: usize,
-    cols: usize,
-    v: Vec<f64>,
-) -> Bound<'py, PyArray2<f64>> {
-    Array2::from_shape_vec((rows, cols), v)
-        .expect("shape")
-        .into_pyarray(py)
-}
 
 /// Streaming EDMD fitter: add whole trajectories, then `fit`.
 ///
@@ -158,11 +55,11 @@ impl PyEdmd {
         let t1 = s.expect_2d("states", 6)?;
         let t = a.expect_2d("actions", 2)?;
         if t + 1 != t1 {
-            return Err(crate::error::to_py(SascError::arg(
+            return Err(arg_err(
                 "actions",
                 format!("{} rows (one fewer than states)", t1.saturating_sub(1)),
                 format!("{t} rows"),
-            )));
+            ));
         }
         let inner = &mut self.inner;
         s.with_slice(|sv| a.with_slice(|av| py.detach(|| inner.add_trajectory(sv, av))))
@@ -279,7 +176,7 @@ impl PyKoopmanModel {
     #[getter]
     fn coefficients<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
         let d = self.inner.basis().dim();
-        array2(py, 6, d, self.inner.coefficients().to_vec())
+        array2(py, 6, d, self.inner.coefficients())
     }
 
     /// One-step prediction.
@@ -307,11 +204,11 @@ impl PyKoopmanModel {
         let n = s.expect_2d("state", 6)?;
         let m = a.expect_2d("u", 2)?;
         if n != m {
-            return Err(crate::error::to_py(SascError::arg(
+            return Err(arg_err(
                 "u",
                 format!("{n} rows like state"),
                 format!("{m} rows"),
-            )));
+            ));
         }
         let (sv, av) = (s.to_vec(), a.to_vec());
         sasc_core::error::ensure_finite("state", &sv).py()?;
@@ -326,7 +223,7 @@ impl PyKoopmanModel {
             }
             out
         });
-        Ok(array2(py, n, 6, out).into_any())
+        Ok(array2(py, n, 6, &out).into_any())
     }
 
     /// Open-loop rollout.
@@ -350,7 +247,7 @@ impl PyKoopmanModel {
         sasc_core::error::ensure_finite("actions", &av).py()?;
         let us: Vec<[f64; 2]> = av.chunks(2).map(|c| [c[0], c[1]]).collect();
         let xs = self.inner.rollout(&x, &us);
-        Ok(array2(py, t + 1, 6, xs.concat()))
+        Ok(array2(py, t + 1, 6, &xs.concat()))
     }
 
     /// Jacobians of F at (state, u).
@@ -366,7 +263,7 @@ impl PyKoopmanModel {
         let x = state_arg(state, "state")?;
         let uu = action_arg(u, "u")?;
         let (a, b) = self.inner.jacobians(&x, &uu);
-        Ok((array2(py, 6, 6, a.concat()), array2(py, 6, 2, b.concat())))
+        Ok((array2(py, 6, 6, &a.concat()), array2(py, 6, 2, &b.concat())))
     }
 
     /// Open-loop prediction RMSE per state dimension.
@@ -387,11 +284,11 @@ impl PyKoopmanModel {
         for (k, item) in trajectories.try_iter()?.enumerate() {
             let item = item?;
             let (s, a): (Bound<PyAny>, Bound<PyAny>) = item.extract().map_err(|_| {
-                crate::error::to_py(SascError::arg(
+                arg_err(
                     "trajectories",
                     "a list of (states, actions) pairs",
                     format!("item {k}"),
-                ))
+                )
             })?;
             let s = F64Array::new(&s, "states")?;
             let a = F64Array::new(&a, "actions")?;

@@ -3,11 +3,14 @@
 
 use pyo3::prelude::*;
 
+mod arrays;
 mod env;
 mod error;
 mod koopman;
 mod layout;
 mod mlp;
+mod sac;
+mod scene;
 mod shared;
 mod values;
 
@@ -17,6 +20,7 @@ fn _sasc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     layout::register(m)?;
     env::register(m)?;
     koopman::register(m)?;
+    sac::register(m)?;
     shared::register(m)?;
     mlp::register(m)?;
     Ok(())

@@ -1,14 +1,11 @@
 //! `sasc._sasc.MlpPolicy`: the Rust forward pass of a behaviour-cloned policy.
 
-use numpy::ndarray::Array2;
-use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
-};
-use pyo3::exceptions::PyValueError;
+use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use sasc_core::mlp::{Head, Mlp};
-use sasc_core::{State, ACTION_DIM, STATE_DIM};
+use sasc_core::{ACTION_DIM, STATE_DIM};
 
+use crate::arrays::{array2, read_f64, F64Array};
 use crate::error::IntoPyResult;
 
 /// A learnt policy pi_il evaluated in Rust (dense layers + ReLU + argmax per head).
@@ -23,48 +20,11 @@ pub struct MlpPolicy {
     json: String,
 }
 
-/// One state as `[f64; 6]`, from a float64 array or any sequence of numbers.
-fn extract_state(obj: &Bound<'_, PyAny>) -> PyResult<State> {
-    let values: Vec<f64> = match obj.extract::<PyReadonlyArray1<f64>>() {
-        Ok(a) => a.as_array().to_vec(),
-        Err(_) => obj.extract::<Vec<f64>>().map_err(|_| {
-            PyValueError::new_err("state: expected a sequence of 6 numbers (shape (6,))")
-        })?,
-    };
-    values.as_slice().try_into().map_err(|_| {
-        PyValueError::new_err(format!(
-            "state: expected shape ({STATE_DIM},), got {} values",
-            values.len()
-        ))
-    })
-}
-
 /// States `(n, 6)` as a flat row-major vector.
-fn extract_states(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-    let arr: PyReadonlyArray2<f64> = match obj.extract() {
-        Ok(a) => a,
-        Err(_) => {
-            // Lists, float32 arrays, ...: let numpy convert, then check the shape.
-            let np = obj.py().import("numpy")?;
-            let conv = np
-                .call_method1("asarray", (obj, "float64"))
-                .map_err(|_| PyValueError::new_err("states: expected an array of numbers"))?;
-            conv.extract().map_err(|_| {
-                PyValueError::new_err(format!("states: expected shape (n, {STATE_DIM})"))
-            })?
-        }
-    };
-    let shape = arr.shape();
-    if shape[1] != STATE_DIM {
-        return Err(PyValueError::new_err(format!(
-            "states: expected shape (n, {STATE_DIM}), got ({}, {})",
-            shape[0], shape[1]
-        )));
-    }
-    Ok(match arr.as_slice() {
-        Ok(s) => s.to_vec(),
-        Err(_) => arr.as_array().iter().copied().collect(),
-    })
+fn read_states(obj: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let a = F64Array::new(obj, "states")?;
+    a.expect_2d("states", STATE_DIM)?;
+    Ok(a.to_vec())
 }
 
 #[pymethods]
@@ -96,6 +56,7 @@ impl MlpPolicy {
     ///     path: path of the `.mlp.json` file.
     #[staticmethod]
     fn load(path: std::path::PathBuf) -> PyResult<Self> {
+        // An OSError naming the path: a file problem, not a sasc error.
         let text = std::fs::read_to_string(&path).map_err(|e| {
             pyo3::exceptions::PyOSError::new_err(format!("{}: {e}", path.display()))
         })?;
@@ -108,8 +69,8 @@ impl MlpPolicy {
         py: Python<'py>,
         state: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let s = extract_state(state)?;
-        let a = self.inner.act(&s).py()?;
+        let s = read_f64(state, "state", &[STATE_DIM])?;
+        let a = self.inner.act(&to_state(&s)).py()?;
         Ok(a.to_vec().into_pyarray(py))
     }
 
@@ -119,26 +80,26 @@ impl MlpPolicy {
         py: Python<'py>,
         states: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let flat = extract_states(states)?;
+        let flat = read_states(states)?;
         let n = flat.len() / STATE_DIM;
         let out = py.detach(|| self.inner.act_batch(&flat)).py()?;
-        let arr = Array2::from_shape_vec((n, ACTION_DIM), out).expect("act_batch gives (n, 2)");
-        Ok(arr.into_pyarray(py))
+        Ok(array2(py, n, ACTION_DIM, &out))
     }
 
     /// Logits (pre-softmax) `(n_outputs,)` for a state `(6,)`, or
     /// `(n, n_outputs)` for states `(n, 6)`.
     fn logits<'py>(&self, py: Python<'py>, states: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
         let k = self.inner.n_outputs();
-        if let Ok(s) = extract_state(states) {
-            let l = self.inner.logits(&s).py()?;
+        let a = F64Array::new(states, "states")?;
+        if a.shape.len() == 1 {
+            a.expect_shape("state", &[STATE_DIM])?;
+            let l = self.inner.logits(&to_state(&a.to_vec())).py()?;
             return Ok(l.into_pyarray(py).into_any().unbind());
         }
-        let flat = extract_states(states)?;
-        let n = flat.len() / STATE_DIM;
+        let n = a.expect_2d("states", STATE_DIM)?;
+        let flat = a.to_vec();
         let out = py.detach(|| self.inner.logits_batch(&flat)).py()?;
-        let arr = Array2::from_shape_vec((n, k), out).expect("logits_batch gives (n, k)");
-        Ok(arr.into_pyarray(py).into_any().unbind())
+        Ok(array2(py, n, k, &out).into_any().unbind())
     }
 
     /// Number of logits per state (10 for two 5-way heads, 25 for a joint head).
@@ -175,6 +136,13 @@ impl MlpPolicy {
             self.head()
         )
     }
+}
+
+/// A checked-length slice as a state.
+fn to_state(v: &[f64]) -> sasc_core::State {
+    let mut s = [0.0; STATE_DIM];
+    s.copy_from_slice(v);
+    s
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

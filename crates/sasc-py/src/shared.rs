@@ -1,109 +1,17 @@
 //! Python wrapper of `sasc_core::shared::SharedController`: `SafetyController`.
 
-use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray1};
+use numpy::PyArray1;
 use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyString};
+use pyo3::types::{PyDict, PyList};
 use sasc_core::shared::{ControllerConfig, SharedController, PRESETS};
-use sasc_core::{Circle, SafetyContext, SascError};
+use sasc_core::SafetyContext;
 
-use crate::error::{to_py, IntoPyResult};
-use crate::koopman::{action_arg, state_arg, F64Array, PyKoopmanModel};
+use crate::arrays::{action_arg, array2, state_arg, F64Array};
+use crate::error::{arg_err, IntoPyResult};
+use crate::koopman::PyKoopmanModel;
+use crate::scene::fill_context;
 use crate::values;
-
-fn bad(name: &str, expected: &str, got: String) -> PyErr {
-    to_py(SascError::arg(name, expected, got))
-}
-
-/// Fills `ctx` from the env's ``info["safety_context"]`` dict, reusing its
-/// obstacle buffer.
-pub fn fill_context<'py>(d: &Bound<'py, PyAny>, ctx: &mut SafetyContext) -> PyResult<()> {
-    let d = d.cast::<PyDict>().map_err(|_| {
-        bad(
-            "context",
-            "a dict with ground_y, bounds, obstacles",
-            d.get_type().to_string(),
-        )
-    })?;
-    // Interned keys: a fresh Python string per lookup (decode + hash) was a
-    // tenth of a Python decide() call.
-    let py = d.py();
-    let get = |k: &Bound<'py, PyString>| -> PyResult<Bound<'py, PyAny>> {
-        d.get_item(k)?.ok_or_else(|| {
-            bad(
-                "context",
-                "keys ground_y, bounds, obstacles",
-                format!("missing {:?}", k.to_string()),
-            )
-        })
-    };
-    let g = get(intern!(py, "ground_y"))?;
-    ctx.ground_y = g.extract().map_err(|_| {
-        bad(
-            "context.ground_y",
-            "a number",
-            g.repr().map_or_else(|_| "?".into(), |r| r.to_string()),
-        )
-    })?;
-    let b = F64Array::new(&get(intern!(py, "bounds"))?, "context.bounds")?;
-    b.expect_1d("context.bounds", 4)?;
-    let bv = b.to_vec();
-    ctx.bounds = [bv[0], bv[1], bv[2], bv[3]];
-    ctx.obstacles.clear();
-    let obs = get(intern!(py, "obstacles"))?;
-    if !obs.is_none() {
-        let o = F64Array::new(&obs, "context.obstacles")?;
-        if !(o.shape.len() == 2 && o.shape[1] == 5
-            || o.shape.len() == 2 && o.shape[0] == 0
-            || o.shape == [0])
-        {
-            return Err(bad(
-                "context.obstacles",
-                "an array of shape (k, 5): cx, cy, r, vx, vy",
-                format!("shape {:?}", o.shape),
-            ));
-        }
-        o.with_slice(|v| {
-            for c in v.chunks_exact(5) {
-                ctx.obstacles.push(Circle {
-                    center: [c[0], c[1]],
-                    radius: c[2],
-                    velocity: [c[3], c[4]],
-                });
-            }
-        });
-    }
-    // Optional: whether a leg's contact is a crash (default False).
-    ctx.legs_crash = match d.get_item(intern!(py, "legs_crash"))? {
-        None => false,
-        Some(v) if v.is_none() => false,
-        Some(v) => v.extract::<bool>().map_err(|_| {
-            bad(
-                "context.legs_crash",
-                "a bool",
-                v.repr().map_or_else(|_| "?".into(), |r| r.to_string()),
-            )
-        })?,
-    };
-    let mut all = vec![ctx.ground_y];
-    all.extend_from_slice(&ctx.bounds);
-    sasc_core::error::ensure_finite("context", &all).py()?;
-    for c in &ctx.obstacles {
-        sasc_core::error::ensure_finite(
-            "context.obstacles",
-            &[
-                c.center[0],
-                c.center[1],
-                c.radius,
-                c.velocity[0],
-                c.velocity[1],
-            ],
-        )
-        .py()?;
-    }
-    Ok(())
-}
 
 /// The core controller of `preset` with `config`'s options laid over it
 /// (converted through the core's serde schema, `sasc_core::options`).
@@ -301,18 +209,18 @@ impl PySafetyController {
         let n = s.expect_2d("states", 6)?;
         let m = a.expect_2d("u_h", 2)?;
         if n != m {
-            return Err(bad(
+            return Err(arg_err(
                 "u_h",
-                &format!("{n} rows like states"),
+                format!("{n} rows like states"),
                 format!("{m} rows"),
             ));
         }
         let mut ctxs = Vec::new();
         if let Ok(list) = contexts.cast::<PyList>() {
             if list.len() != n {
-                return Err(bad(
+                return Err(arg_err(
                     "contexts",
-                    &format!("one dict or a list of {n} dicts"),
+                    format!("one dict or a list of {n} dicts"),
                     format!("a list of {}", list.len()),
                 ));
             }
@@ -346,18 +254,8 @@ impl PySafetyController {
         });
         let (u, ua, mode, why) = res.py()?;
         let d = PyDict::new(py);
-        d.set_item(
-            "u",
-            Array2::from_shape_vec((n, 2), u)
-                .expect("shape")
-                .into_pyarray(py),
-        )?;
-        d.set_item(
-            "u_a",
-            Array2::from_shape_vec((n, 2), ua)
-                .expect("shape")
-                .into_pyarray(py),
-        )?;
+        d.set_item("u", array2(py, n, 2, &u))?;
+        d.set_item("u_a", array2(py, n, 2, &ua))?;
         d.set_item("mode", PyArray1::from_vec(py, mode))?;
         d.set_item("reason", why)?;
         Ok(d)

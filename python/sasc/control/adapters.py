@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from sasc import _sasc
 from sasc.control.options import ControllerOptions
 
 StateAdapter = Callable[[Any, dict, Any], "tuple[np.ndarray, dict]"]
@@ -138,7 +139,5 @@ def default_config_for(env: Any) -> ControllerOptions:
 def box2d_engine(action: np.ndarray) -> np.ndarray:
     """The engine command Gymnasium's Box2D lander applies for ``action``
     (main off for a0 <= 0, else (a0 + 1) / 2; side dead for |a1| <= 0.5)."""
-    a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
-    main = (a[0] + 1.0) * 0.5 if a[0] > 0.0 else 0.0
-    side = np.sign(a[1]) * abs(a[1]) if abs(a[1]) > 0.5 else 0.0
-    return np.array([main, side])
+    a = np.asarray(action, dtype=float)
+    return np.array(_sasc.action_to_engine(float(a[0]), float(a[1])))

@@ -56,12 +56,14 @@ def _replay(row: dict, traj: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndar
 
     core = _sasc.LanderCore(_sasc.preset_layout(row["env"]))
     states = traj["states"]
-    first = core.reset(core_seed(int(row["seed"])))
+    core.reset(core_seed(int(row["seed"])))
+    first = core.state
     n = len(traj["u"])
     rewards, codes = np.zeros(n), np.zeros(n + 1, dtype=np.int64)
     worst = float(np.max(np.abs(first - states[0])))
     for k, u in enumerate(traj["u"]):
-        s, r, outcome, *_ = core.step(u)
+        _, r, _, info = core.step(u)
+        s, outcome = core.state, info["outcome"]
         worst = max(worst, float(np.max(np.abs(s - states[k + 1]))))
         rewards[k], codes[k + 1] = r, OUTCOMES.index(outcome)
         if outcome is not None and k + 1 < n:

@@ -175,7 +175,7 @@ class LanderEnv(gym.Env):
         initial = options.get("initial_state") if options else None
         # Observation and info are built in Rust, every array fresh (users
         # keep infos; Gymnasium's checker rejects infos sharing data).
-        obs, info = self._core.gym_reset(rust_seed, initial)
+        obs, info = self._core.reset(rust_seed, initial)
         if self.numeric_info:
             info = numeric_info(info, self._k)
         if self.render_mode == "human":
@@ -197,7 +197,7 @@ class LanderEnv(gym.Env):
         """
         # One Rust call validates the action (ValueError naming `action`),
         # steps, and builds a fresh observation and info.
-        obs, reward, terminated, info = self._core.gym_step(action)
+        obs, reward, terminated, info = self._core.step(action)
         if self.numeric_info:
             info = numeric_info(info, self._k)
         if self.render_mode == "human":

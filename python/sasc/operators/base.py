@@ -15,6 +15,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from sasc import _sasc
 from sasc.errors import InvalidArgumentError
 
 #: Simulation step of the lander envs (Gymnasium's LunarLander runs at 50 FPS).
@@ -98,18 +99,10 @@ def engine_power(main: float, side: float) -> tuple[float, float]:
         side: Side stick in ``[-1, 1]``.
 
     Returns:
-        ``(main_power, signed_side_power)``.
+        ``(main_power, signed_side_power)``: the core's rule
+        (``sasc._sasc.action_to_engine``, the one the env applies).
     """
-    if main > 0.0:
-        pm = (min(main, 1.0) + 1.0) * 0.5
-    else:
-        pm = 0.0
-    a = abs(side)
-    if a > 0.5:
-        ps = min(a, 1.0) if side > 0 else -min(a, 1.0)
-    else:
-        ps = 0.0
-    return pm, ps
+    return _sasc.action_to_engine(main, side)
 
 
 def check_action(action: Any, name: str = "action") -> np.ndarray:

@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from sasc._sasc import action_to_engine
 from sasc.errors import InvalidArgumentError
 from sasc.operators.base import Transition
 
@@ -126,18 +127,18 @@ class SkillState:
         if not airborne:
             return
         self.flight_time += dt
-        # Gymnasium's stick -> engine mapping (see base.engine_power), inlined.
-        if main > 0.0:
+        # The env's stick -> engine rule, from the core (faster than inlined Python).
+        pm, ps = action_to_engine(main, side)
+        if pm > 0.0:
             # Thrust along body-up: vertical acceleration beyond gravity = a_main pm cos.
-            u = (min(main, 1.0) + 1.0) * 0.5 * math.cos(s0[2])
+            u = pm * math.cos(s0[2])
             if u > 0.05:
                 ay = (s1[4] - s0[4]) / dt + GRAVITY
                 if math.isfinite(ay):
                     am = self.a_main
                     am.num += u * ay
                     am.den += u * u
-        if side > 0.5 or side < -0.5:
-            ps = min(side, 1.0) if side > 0.0 else max(side, -1.0)
+        if ps != 0.0:
             alpha = (s1[5] - s0[5]) / dt
             if math.isfinite(alpha):
                 bs = self.b_side

@@ -247,7 +247,8 @@ def fly_layout(
 
     max_steps = _max_steps(max_time_s)
     layout = json.loads(core.layout_json)
-    st = core.reset(core_seed(seed))
+    core.reset(core_seed(seed))
+    st = core.state
     operator.reset(_scene_info(core, layout, core.obstacles()))
     core.record_start(max_steps)
     command, learn = operator.command, operator.skill.learn_raw
@@ -306,7 +307,8 @@ def fly_layout_reference(
 
     max_steps = _max_steps(max_time_s)
     layout = json.loads(core.layout_json)
-    st = core.reset(core_seed(seed))
+    core.reset(core_seed(seed))
+    st = core.state
     obstacles = core.obstacles()
     operator.reset(_scene_info(core, layout, obstacles))
     rec = _Recorder(max_steps, st, obstacles, core.clearance)
@@ -350,7 +352,9 @@ def fly_layout_reference(
             u[k] = act
             u_a[k] = d["u_a"]
             mode[k] = MODE_CODES[d["mode"]]
-        st, rewards[k], outcome, _, t, legs, c, obstacles, _ = step(act)
+        _, rewards[k], _, info = step(act)
+        st, outcome, t = core.state, info["outcome"], info["time"]
+        legs, c, obstacles = info["leg_contacts"], info["clearance"], info["obstacles"]
         states[k + 1] = st
         ts[k + 1] = t
         clear[k + 1] = c
