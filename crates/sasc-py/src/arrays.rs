@@ -108,6 +108,37 @@ impl<'py> F64Array<'py> {
     }
 }
 
+/// States (rows, 6) and inputs (rows - `fewer`, 2) read together: the
+/// inputs' row count is checked against the states'. Returns the input rows.
+pub fn states_and_inputs<'py>(
+    states: (&Bound<'py, PyAny>, &str),
+    inputs: (&Bound<'py, PyAny>, &str),
+    fewer: usize,
+) -> PyResult<(F64Array<'py>, F64Array<'py>, usize)> {
+    let (s, a) = (
+        F64Array::new(states.0, states.1)?,
+        F64Array::new(inputs.0, inputs.1)?,
+    );
+    let n = s.expect_2d(states.1, sasc_core::STATE_DIM)?;
+    let m = a.expect_2d(inputs.1, sasc_core::ACTION_DIM)?;
+    if m + fewer != n {
+        let expected = match fewer {
+            0 => format!("{n} rows like {}", states.1),
+            _ => format!(
+                "{} rows (one fewer than {})",
+                n.saturating_sub(fewer),
+                states.1
+            ),
+        };
+        return Err(to_py(SascError::arg(
+            inputs.1,
+            expected,
+            format!("{m} rows"),
+        )));
+    }
+    Ok((s, a, m))
+}
+
 /// A float64 array-like of exactly `shape`, copied.
 pub fn read_f64(obj: &Bound<'_, PyAny>, name: &str, shape: &[usize]) -> PyResult<Vec<f64>> {
     let a = F64Array::new(obj, name)?;

@@ -8,7 +8,7 @@ use pyo3::types::{PyDict, PyList};
 use sasc_core::koopman::{basis_by_name, Edmd, KoopmanModel, ModelInput};
 use sasc_core::{SascError, State};
 
-use crate::arrays::{action_arg, array2, state_arg, F64Array};
+use crate::arrays::{action_arg, array2, state_arg, states_and_inputs, F64Array};
 use crate::error::{arg_err, IntoPyResult};
 
 /// Two arrays returned together (A, B).
@@ -50,17 +50,7 @@ impl PyEdmd {
         states: &Bound<'_, PyAny>,
         actions: &Bound<'_, PyAny>,
     ) -> PyResult<()> {
-        let s = F64Array::new(states, "states")?;
-        let a = F64Array::new(actions, "actions")?;
-        let t1 = s.expect_2d("states", 6)?;
-        let t = a.expect_2d("actions", 2)?;
-        if t + 1 != t1 {
-            return Err(arg_err(
-                "actions",
-                format!("{} rows (one fewer than states)", t1.saturating_sub(1)),
-                format!("{t} rows"),
-            ));
-        }
+        let (s, a, _) = states_and_inputs((states, "states"), (actions, "actions"), 1)?;
         let inner = &mut self.inner;
         s.with_slice(|sv| a.with_slice(|av| py.detach(|| inner.add_trajectory(sv, av))))
             .py()
@@ -193,23 +183,13 @@ impl PyKoopmanModel {
         state: &Bound<'py, PyAny>,
         u: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let s = F64Array::new(state, "state")?;
-        let a = F64Array::new(u, "u")?;
-        if s.shape.len() == 1 {
+        if F64Array::new(state, "state")?.shape.len() == 1 {
             let x = state_arg(state, "state")?;
             let uu = action_arg(u, "u")?;
             let n = self.inner.predict(&x, &uu);
             return Ok(PyArray1::from_vec(py, n.to_vec()).into_any());
         }
-        let n = s.expect_2d("state", 6)?;
-        let m = a.expect_2d("u", 2)?;
-        if n != m {
-            return Err(arg_err(
-                "u",
-                format!("{n} rows like state"),
-                format!("{m} rows"),
-            ));
-        }
+        let (s, a, n) = states_and_inputs((state, "state"), (u, "u"), 0)?;
         let (sv, av) = (s.to_vec(), a.to_vec());
         sasc_core::error::ensure_finite("state", &sv).py()?;
         sasc_core::error::ensure_finite("u", &av).py()?;

@@ -7,7 +7,7 @@ use pyo3::types::{PyDict, PyList};
 use sasc_core::shared::{ControllerConfig, SharedController, PRESETS};
 use sasc_core::SafetyContext;
 
-use crate::arrays::{action_arg, array2, state_arg, F64Array};
+use crate::arrays::{action_arg, array2, state_arg, states_and_inputs};
 use crate::error::{arg_err, IntoPyResult};
 use crate::koopman::PyKoopmanModel;
 use crate::scene::fill_context;
@@ -204,17 +204,7 @@ impl PySafetyController {
         contexts: &Bound<'py, PyAny>,
         u_h: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        let s = F64Array::new(states, "states")?;
-        let a = F64Array::new(u_h, "u_h")?;
-        let n = s.expect_2d("states", 6)?;
-        let m = a.expect_2d("u_h", 2)?;
-        if n != m {
-            return Err(arg_err(
-                "u_h",
-                format!("{n} rows like states"),
-                format!("{m} rows"),
-            ));
-        }
+        let (s, a, n) = states_and_inputs((states, "states"), (u_h, "u_h"), 0)?;
         let mut ctxs = Vec::new();
         if let Ok(list) = contexts.cast::<PyList>() {
             if list.len() != n {
