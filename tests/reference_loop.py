@@ -27,7 +27,8 @@ def fly_layout_reference(
     """As ``fly_layout`` (same arguments and result), stepping ``core.step``."""
     n_max = max_steps(max_time_s)
     layout = json.loads(core.layout_json)
-    st = core.reset(core_seed(seed))
+    core.reset(core_seed(seed))
+    st = core.state
     obstacles = core.obstacles()
     operator.reset(scene_info(core, layout, obstacles))
     rec = TrajectoryRecorder(n_max, st, {"obstacles": obstacles, "clearance": core.clearance})
@@ -59,7 +60,9 @@ def fly_layout_reference(
             rec.u[k] = act
             rec.u_a[k] = d["u_a"]
             rec.mode[k] = MODE_CODES[d["mode"]]
-        st, rec.rewards[k], outcome, _, t, legs, c, obstacles, _ = step(act)
+        _, rec.rewards[k], _, info = step(act)
+        st, outcome, t = core.state, info["outcome"], info["time"]
+        legs, c, obstacles = info["leg_contacts"], info["clearance"], info["obstacles"]
         rec.states[k + 1] = st
         rec.t[k + 1] = t
         rec.clear[k + 1] = c

@@ -3,12 +3,16 @@
 
 use pyo3::prelude::*;
 
-mod control;
+mod arrays;
 mod env;
 mod error;
 mod koopman;
 mod layout;
 mod mlp;
+mod sac;
+mod scene;
+mod shared;
+mod values;
 
 #[pymodule]
 fn _sasc(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -16,7 +20,8 @@ fn _sasc(m: &Bound<'_, PyModule>) -> PyResult<()> {
     layout::register(m)?;
     env::register(m)?;
     koopman::register(m)?;
-    control::register(m)?;
+    sac::register(m)?;
+    shared::register(m)?;
     mlp::register(m)?;
     Ok(())
 }

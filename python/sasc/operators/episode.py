@@ -204,7 +204,8 @@ def fly_layout(
     """
     n_max = max_steps(max_time_s)
     layout = json.loads(core.layout_json)
-    st = core.reset(core_seed(seed))
+    core.reset(core_seed(seed))
+    st = core.state
     scene0 = scene_info(core, layout, core.obstacles())
     operator.reset(scene0)
     pilot = operator if isinstance(operator, CoreOperator) else _PlainCore(operator, scene0)
