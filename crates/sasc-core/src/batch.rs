@@ -4,14 +4,20 @@
 //! the batch seed and its index), and envs never share state, so results are
 //! bit-identical whatever the thread count.
 //!
-//! Threads: a persistent pool (no thread spawn per call) and dynamic load
-//! balancing: the envs are cut into small chunks that the calling thread and
-//! the workers claim from an atomic counter, so a worker the OS delays (a
-//! shared machine) does not hold the call up: the others take its chunks.
+//! Threads: a rayon pool per batch (started on the first parallel step,
+//! restarted when the thread count changes). The envs are cut into a few
+//! chunks per thread that rayon's work stealing hands out, so a worker the OS
+//! delays (a shared machine) does not hold the call up: the others steal its
+//! chunks.
+//!
+//! Speed: each env owns a rapier world (~35 KiB of heap), so a batch step
+//! walks N worlds that are cold in cache, where a single env's stays hot
+//! (measured one-thread CPU time per env-step: N = 16 5.4 us, N = 256 7.5-8
+//! us, N = 4096 13 us, a single env 5.0 us; `examples/profile_step.rs`). The
+//! per-step solver scratch is one per thread (see `Lander::step`), which
+//! takes ~10% off at N >= 256; the worlds themselves are what is left.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, Condvar, Mutex};
-use std::thread::JoinHandle;
+use rayon::prelude::*;
 
 use crate::env::{EnvConfig, LanderEnv};
 use crate::error::{Result, SascError};
@@ -21,169 +27,11 @@ use crate::rng::{derive_seed, Rng};
 use crate::scene::{State, STATE_DIM};
 
 /// Minimum envs per thread worth waking a worker (a wake-up costs ~10 us,
-/// an env step ~9 us).
+/// an env step ~5-8 us).
 const MIN_PER_THREAD: usize = 16;
-/// Envs per claimed chunk: small enough to balance load, large enough that
-/// neighbouring chunks' outputs rarely share a cache line.
-const CHUNK: usize = 8;
-
-/// A lifetime-erased pointer to the job of one [`Pool::run`] call.
-#[derive(Clone, Copy)]
-struct JobPtr(*const (dyn Fn() + Sync + 'static));
-// SAFETY: the pointee is `Sync`, and `Pool::run` keeps it alive until every
-// worker that dereferenced it has finished (see `PoolState::running`).
-unsafe impl Send for JobPtr {}
-
-struct PoolState {
-    generation: u64,
-    job: Option<JobPtr>,
-    /// Workers inside the current job.
-    running: usize,
-    panicked: bool,
-    shutdown: bool,
-}
-
-struct PoolShared {
-    state: Mutex<PoolState>,
-    work: Condvar,
-    done: Condvar,
-}
-
-/// Persistent worker threads that all run the caller's job (which shares
-/// its work out itself) while the caller runs it too.
-struct Pool {
-    shared: Arc<PoolShared>,
-    handles: Vec<JoinHandle<()>>,
-}
-
-impl Pool {
-    fn new(workers: usize) -> Pool {
-        let shared = Arc::new(PoolShared {
-            state: Mutex::new(PoolState {
-                generation: 0,
-                job: None,
-                running: 0,
-                panicked: false,
-                shutdown: false,
-            }),
-            work: Condvar::new(),
-            done: Condvar::new(),
-        });
-        let handles = (0..workers)
-            .map(|_| {
-                let sh = Arc::clone(&shared);
-                std::thread::spawn(move || worker_loop(&sh))
-            })
-            .collect();
-        Pool { shared, handles }
-    }
-
-    fn workers(&self) -> usize {
-        self.handles.len()
-    }
-
-    /// Runs `job` on the calling thread and on every worker that wakes up
-    /// before the caller is done; returns when no worker is inside `job`.
-    fn run(&self, job: &(dyn Fn() + Sync)) {
-        // SAFETY (lifetime erasure): `Finish` below waits, even when `job`
-        // panics on this thread, until no worker is running the job, and
-        // clears it so no late worker can start it.
-        let ptr: *const (dyn Fn() + Sync + '_) = job;
-        let ptr = unsafe {
-            std::mem::transmute::<*const (dyn Fn() + Sync + '_), *const (dyn Fn() + Sync + 'static)>(
-                ptr,
-            )
-        };
-        {
-            let mut st = self.shared.state.lock().unwrap_or_else(|e| e.into_inner());
-            st.generation += 1;
-            st.job = Some(JobPtr(ptr));
-            st.panicked = false;
-        }
-        self.shared.work.notify_all();
-        struct Finish<'a>(&'a PoolShared);
-        impl Drop for Finish<'_> {
-            fn drop(&mut self) {
-                let mut st = self.0.state.lock().unwrap_or_else(|e| e.into_inner());
-                st.job = None;
-                while st.running > 0 {
-                    st = self.0.done.wait(st).unwrap_or_else(|e| e.into_inner());
-                }
-            }
-        }
-        let finish = Finish(&self.shared);
-        job();
-        drop(finish);
-        let panicked = self
-            .shared
-            .state
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .panicked;
-        assert!(!panicked, "a batch worker thread panicked");
-    }
-}
-
-fn worker_loop(sh: &PoolShared) {
-    let mut seen = 0;
-    loop {
-        let job = {
-            let mut st = sh.state.lock().unwrap_or_else(|e| e.into_inner());
-            loop {
-                if st.shutdown {
-                    return;
-                }
-                if st.generation != seen {
-                    if let Some(j) = st.job {
-                        seen = st.generation;
-                        st.running += 1;
-                        break j;
-                    }
-                }
-                st = sh.work.wait(st).unwrap_or_else(|e| e.into_inner());
-            }
-        };
-        // SAFETY: `Pool::run` keeps the job alive while `running > 0`.
-        let ok = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| unsafe { (*job.0)() }))
-            .is_ok();
-        let mut st = sh.state.lock().unwrap_or_else(|e| e.into_inner());
-        st.running -= 1;
-        st.panicked |= !ok;
-        if st.running == 0 {
-            sh.done.notify_all();
-        }
-    }
-}
-
-impl Drop for Pool {
-    fn drop(&mut self) {
-        self.shared
-            .state
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .shutdown = true;
-        self.shared.work.notify_all();
-        for h in self.handles.drain(..) {
-            let _ = h.join();
-        }
-    }
-}
-
-/// A raw pointer that may cross threads (each chunk is written by one thread).
-#[derive(Clone, Copy)]
-struct SyncPtr<T>(*mut T);
-// SAFETY: used only for disjoint ranges claimed once each (see `BatchEnv::step`).
-unsafe impl<T: Send> Send for SyncPtr<T> {}
-unsafe impl<T: Send> Sync for SyncPtr<T> {}
-
-impl<T> SyncPtr<T> {
-    /// # Safety
-    /// `[start, start + len)` must be in bounds and used by no other thread.
-    #[allow(clippy::mut_from_ref)]
-    unsafe fn slice(&self, start: usize, len: usize) -> &mut [T] {
-        unsafe { std::slice::from_raw_parts_mut(self.0.add(start), len) }
-    }
-}
+/// Chunks per thread: enough to rebalance when a worker is delayed, few
+/// enough that each thread walks long runs of neighbouring envs.
+const CHUNKS_PER_THREAD: usize = 4;
 
 /// Output buffers of one batched step, each of length N (x6 for states).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -255,7 +103,7 @@ pub struct BatchEnv {
     max_steps: u64,
     autoreset: Autoreset,
     /// Worker threads, started on the first parallel step.
-    pool: Option<Pool>,
+    pool: Option<rayon::ThreadPool>,
 }
 
 impl BatchEnv {
@@ -413,7 +261,7 @@ impl BatchEnv {
         let (max_steps, autoreset) = (self.max_steps, self.autoreset);
         let threads = self.threads.min(n / MIN_PER_THREAD).max(1);
         if threads == 1 {
-            step_range(
+            return step_range(
                 &mut self.slots,
                 actions,
                 &mut out.states,
@@ -424,49 +272,41 @@ impl BatchEnv {
                 max_steps,
                 autoreset,
             );
-            return Ok(());
         }
         if self
             .pool
             .as_ref()
-            .is_none_or(|p| p.workers() != threads - 1)
+            .is_none_or(|p| p.current_num_threads() != threads)
         {
             self.pool = None; // joins the old workers first
-            self.pool = Some(Pool::new(threads - 1));
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .thread_name(|i| format!("sasc-batch-{i}"))
+                .build()
+                .map_err(|e| {
+                    SascError::State(format!("cannot start {threads} batch threads: {e}"))
+                })?;
+            self.pool = Some(pool);
         }
-        let next = AtomicUsize::new(0);
-        let chunks = n.div_ceil(CHUNK);
-        let slots = SyncPtr(self.slots.as_mut_ptr());
-        let st = SyncPtr(out.states.as_mut_ptr());
-        let rw = SyncPtr(out.rewards.as_mut_ptr());
-        let oc = SyncPtr(out.outcomes.as_mut_ptr());
-        let tr = SyncPtr(out.truncated.as_mut_ptr());
-        let ts = SyncPtr(out.terminal_states.as_mut_ptr());
-        let job = || loop {
-            let c = next.fetch_add(1, Ordering::Relaxed);
-            if c >= chunks {
-                break;
-            }
-            let (i, m) = (c * CHUNK, CHUNK.min(n - c * CHUNK));
-            // SAFETY: chunk `c` is claimed by exactly one thread (fetch_add),
-            // chunks are disjoint and in bounds (all buffers hold n envs),
-            // and `Pool::run` returns only when every thread is done.
-            unsafe {
-                step_range(
-                    slots.slice(i, m),
-                    &actions[2 * i..2 * (i + m)],
-                    st.slice(STATE_DIM * i, STATE_DIM * m),
-                    rw.slice(i, m),
-                    oc.slice(i, m),
-                    tr.slice(i, m),
-                    ts.slice(STATE_DIM * i, STATE_DIM * m),
-                    max_steps,
-                    autoreset,
-                );
-            }
-        };
-        self.pool.as_ref().expect("pool started").run(&job);
-        Ok(())
+        let chunk = n
+            .div_ceil(threads * CHUNKS_PER_THREAD)
+            .max(MIN_PER_THREAD / 2);
+        let o = out;
+        let work = (
+            self.slots.par_chunks_mut(chunk),
+            actions.par_chunks(2 * chunk),
+            o.states.par_chunks_mut(STATE_DIM * chunk),
+            o.rewards.par_chunks_mut(chunk),
+            o.outcomes.par_chunks_mut(chunk),
+            o.truncated.par_chunks_mut(chunk),
+            o.terminal_states.par_chunks_mut(STATE_DIM * chunk),
+        );
+        self.pool.as_ref().expect("pool started").install(|| {
+            work.into_par_iter()
+                .try_for_each(|(sl, a, st, rw, oc, tr, ts)| {
+                    step_range(sl, a, st, rw, oc, tr, ts, max_steps, autoreset)
+                })
+        })
     }
 }
 
@@ -483,7 +323,7 @@ fn step_range(
     ts: &mut [f64],
     max_steps: u64,
     autoreset: Autoreset,
-) {
+) -> Result<()> {
     for (k, slot) in slots.iter_mut().enumerate() {
         let row = k * STATE_DIM..(k + 1) * STATE_DIM;
         if slot.pending {
@@ -494,8 +334,8 @@ fn step_range(
             continue;
         }
         let a = [acts[2 * k], acts[2 * k + 1]];
-        // Finite actions on a live env cannot fail.
-        let r = slot.env.step(a).expect("finite action on a live env");
+        // Cannot fail (finite actions, live env), but an error beats a panic.
+        let r = slot.env.step(a)?;
         ts[row.clone()].copy_from_slice(&r.state);
         rw[k] = r.reward;
         oc[k] = r.outcome.map_or(0, |o| o.code());
@@ -511,6 +351,7 @@ fn step_range(
         };
         st[row].copy_from_slice(&s);
     }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -518,7 +359,7 @@ mod tests {
     use super::*;
 
     fn run(threads: &[usize]) -> Vec<BatchStep> {
-        let n = 37; // not a multiple of CHUNK
+        let n = 37; // not a multiple of the chunk
         let mut b =
             BatchEnv::new(Layout::moving_obstacles(), EnvConfig::default(), n, 9, 25).unwrap();
         let mut acts = Rng::new(4);
@@ -538,6 +379,59 @@ mod tests {
         // Changing the thread count between calls restarts the pool; more
         // threads than cores only oversubscribes.
         assert_eq!(run(&[1]), run(&[2, 3, 1, 2, 4]));
+    }
+
+    #[test]
+    fn batch_trajectories_equal_single_envs_at_one_and_two_threads() {
+        // Every env of the batch, at 1 and 2 threads, follows a LanderEnv
+        // reset with that env's episode seed and given the same actions.
+        let (n, steps) = (40, 120);
+        for layout in [
+            Layout::open(),
+            Layout::moving_obstacles(),
+            Layout::passage(),
+        ] {
+            for seed in [0, 5, 101] {
+                let mut runs = Vec::new();
+                for threads in [1, 2] {
+                    let mut b =
+                        BatchEnv::new(layout.clone(), EnvConfig::default(), n, seed, 60).unwrap();
+                    b.set_threads(threads);
+                    let mut singles: Vec<LanderEnv> = b
+                        .episode_seeds()
+                        .iter()
+                        .map(|&s| {
+                            let mut e =
+                                LanderEnv::new(layout.clone(), EnvConfig::default()).unwrap();
+                            e.reset(s);
+                            e
+                        })
+                        .collect();
+                    let mut acts = Rng::new(seed + 1);
+                    let mut out = BatchStep::new(n);
+                    let mut states = Vec::new();
+                    for _ in 0..steps {
+                        let a: Vec<f64> = (0..2 * n).map(|_| acts.uniform(-1.0, 1.0)).collect();
+                        b.step(&a, &mut out).unwrap();
+                        let next = b.episode_seeds();
+                        for (i, e) in singles.iter_mut().enumerate() {
+                            let r = e.step([a[2 * i], a[2 * i + 1]]).unwrap();
+                            let row = i * STATE_DIM..(i + 1) * STATE_DIM;
+                            assert_eq!(out.terminal_states[row.clone()], r.state, "env {i}");
+                            assert_eq!(out.rewards[i].to_bits(), r.reward.to_bits());
+                            assert_eq!(out.outcomes[i], r.outcome.map_or(0, |o| o.code()));
+                            if r.outcome.is_some() || out.truncated[i] {
+                                e.reset(next[i]);
+                            }
+                            assert_eq!(out.states[row], e.state(), "env {i} after reset");
+                        }
+                        states.extend_from_slice(&out.states);
+                    }
+                    runs.push(states);
+                }
+                assert_eq!(runs[0], runs[1], "{} seed {seed}", layout.name);
+            }
+        }
     }
 
     #[test]

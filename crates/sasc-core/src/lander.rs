@@ -7,6 +7,8 @@
 //! bodies: touching one ends the episode, so [`crate::env`] detects it
 //! geometrically with the helpers at the bottom of this file.
 
+use std::cell::RefCell;
+
 use rapier2d::math::{Rotation, Vector};
 use rapier2d::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -460,7 +462,32 @@ impl Lander {
 
     /// Advances the world by 1/FPS seconds and clears one-step forces.
     pub fn step(&mut self) {
-        self.world.step();
+        // The pipeline holds only per-step scratch (solver constraints,
+        // event buffers), so one per thread serves every world it steps:
+        // in a batch of N worlds that scratch then stays in cache instead of
+        // being N cold copies (`crate::batch` docs). Each world's own
+        // `physics_pipeline` stays unused.
+        thread_local! {
+            static PIPELINE: RefCell<PhysicsPipeline> = RefCell::new(PhysicsPipeline::new());
+        }
+        PIPELINE.with_borrow_mut(|pipeline| {
+            let w = &mut self.world;
+            pipeline.step(
+                w.gravity,
+                &w.integration_parameters,
+                &mut w.islands,
+                &mut w.broad_phase,
+                &mut w.narrow_phase,
+                &mut w.bodies,
+                &mut w.colliders,
+                &mut w.impulse_joints,
+                &mut w.multibody_joints,
+                &mut w.soft_bodies,
+                &mut w.ccd_solver,
+                &(),
+                &(),
+            );
+        });
         let b = &mut self.world.bodies[self.hull];
         b.reset_forces(false);
         b.reset_torques(false);
