@@ -8,8 +8,11 @@ machine's load changes from second to second; ratios within a round share it):
 - Gymnasium `LunarLanderContinuous-v3` unwrapped `step` (Box2D);
 - `sasc.envs.LanderEnv.step` unwrapped (Python API over the Rust core);
 - `LanderCore.step` (the binding alone);
-- `BatchLander.step` for N = 64, 256, 1024 (env-steps/s, all threads) and
-  N = 256 on one thread;
+- `BatchLander.step` for N = 64, 256, 1024, 4096 in the moving and open
+  layouts on 1 and 2 threads (env-steps/s), beside one `LanderEnv` stepped
+  in a Rust loop (`_sasc.single_env_rate`, the per-core limit): the table
+  gives the 2-thread/1-thread scaling and the 2-thread rate over twice the
+  single-env rate;
 - `gym.make_vec("sasc/LanderMovingObstacles-v0", num_envs=VEC_N)` in the
   modes "sync", "async" and "vector_entry_point" (the Rust batch), and the
   batch under `SharedControlVector` (one `decide_batch` per step) beside a
@@ -47,11 +50,17 @@ def rate(step, reset, seconds: float, per_call: int = 1) -> float:
             return n * per_call / (now - t0)
 
 
-def batch_rate(n: int, actions: np.ndarray, seconds: float, threads: int | None = None) -> float:
+BATCH_NS = (64, 256, 1024, 4096)
+BATCH_LAYOUTS = ("moving", "open")
+
+
+def batch_rate(
+    n: int, actions: np.ndarray, seconds: float, threads: int, layout: str = "moving"
+) -> float:
     """Env-steps per second of `BatchLander.step` with `n` envs."""
-    b = _sasc.BatchLander(_sasc.preset_layout("moving"), n, 0, None, 3000)
-    if threads is not None:
-        b.set_threads(threads)
+    b = _sasc.BatchLander(_sasc.preset_layout(layout), n, 0, None, 3000)
+    b.set_threads(threads)
+    b.step(actions[0])  # starts the worker threads
     j = [0]
 
     def step() -> bool:
@@ -117,7 +126,7 @@ def main() -> None:
         k[0] = (k[0] + 1) % len(a64)
         return core.step(a64[k[0]])[2] is not None
 
-    batch_actions = {n: rng.uniform(-1, 1, (16, n, 2)) for n in (64, 256, 1024)}
+    batch_actions = {n: rng.uniform(-1, 1, (16, n, 2)) for n in BATCH_NS}
     vec_actions = rng.uniform(-1, 1, (16, args.vec_n, 2)).astype(np.float32)
     vectors = {mode: make_vector(mode, args.vec_n) for mode in VEC_MODES}
     vectors["shared_vector"] = make_vector("vector_entry_point", args.vec_n, shared=True)
@@ -131,9 +140,13 @@ def main() -> None:
             "env": rate(lambda: env.step(next_action())[2], lambda: env.reset(), args.seconds),
             "core": rate(core_step, core_reset, args.seconds),
         }
-        for n, a in batch_actions.items():
-            r[f"batch{n}"] = batch_rate(n, a, args.seconds)
-        r["batch256t1"] = batch_rate(256, batch_actions[256], args.seconds, threads=1)
+        for lay in BATCH_LAYOUTS:
+            r[f"rust1_{lay}"] = _sasc.single_env_rate(
+                _sasc.preset_layout(lay), int(150_000 * args.seconds)
+            )
+            for n, a in batch_actions.items():
+                for t in (1, 2):
+                    r[f"batch_{lay}_{n}_t{t}"] = batch_rate(n, a, args.seconds, t, lay)
         for key, venv in vectors.items():
             r[key] = vector_rate(venv, vec_actions, args.seconds)
         r["shared_single"] = rate(
@@ -142,6 +155,14 @@ def main() -> None:
         for key, v in r.items():
             rows.setdefault(key, []).append(v)
             ratios.setdefault(key, []).append(v / r["box"])
+        for lay in BATCH_LAYOUTS:
+            for n in BATCH_NS:
+                k = f"batch_{lay}_{n}"
+                ratios.setdefault(k + "_scaling", []).append(r[k + "_t2"] / r[k + "_t1"])
+                ratios.setdefault(k + "_t1_limit", []).append(r[k + "_t1"] / r[f"rust1_{lay}"])
+                ratios.setdefault(k + "_t2_limit", []).append(
+                    r[k + "_t2"] / (2 * r[f"rust1_{lay}"])
+                )
 
     def line(label: str, key: str, unit: str) -> None:
         v, q = statistics.median(rows[key]), statistics.median(ratios[key])
@@ -158,14 +179,32 @@ def main() -> None:
     )
     line("sasc LanderEnv.step (unwrapped, Python API):", "env", "steps/s")
     line("sasc LanderCore.step (binding only):", "core", "steps/s")
-    for n in batch_actions:
-        line(f"sasc BatchLander.step N={n:5d}:", f"batch{n}", "env-steps/s")
-    line("sasc BatchLander.step N=  256, 1 thread:", "batch256t1", "env-steps/s")
     n = args.vec_n
     for mode in VEC_MODES:
         line(f"make_vec N={n} {mode}:", mode, "env-steps/s")
     line(f"SharedControlVector(make_vec N={n} vector_entry_point):", "shared_vector", "env-steps/s")
     line("SharedControl(gym.make) single-env loop:", "shared_single", "steps/s")
+    print(
+        "\nBatchLander.step, env-steps/s (median); scaling = 2 threads / 1 thread and"
+        "\nlimit = batch / (threads x one Rust LanderEnv), medians of per-round ratios:"
+    )
+    print(
+        f"{'layout':<8}{'N':>6}{'1 thread':>12}{'2 threads':>12}{'scaling':>9}"
+        f"{'1T/limit':>10}{'2T/limit':>10}"
+    )
+    med = statistics.median
+    for lay in BATCH_LAYOUTS:
+        for n in BATCH_NS:
+            k = f"batch_{lay}_{n}"
+            print(
+                f"{lay:<8}{n:>6}{med(rows[k + '_t1']):>12,.0f}{med(rows[k + '_t2']):>12,.0f}"
+                f"{med(ratios[k + '_scaling']):>8.2f}x{med(ratios[k + '_t1_limit']):>10.2f}"
+                f"{med(ratios[k + '_t2_limit']):>10.2f}"
+            )
+        print(
+            f"{lay:<8}{'limit':>6}{med(rows[f'rust1_{lay}']):>12,.0f}"
+            f"{2 * med(rows[f'rust1_{lay}']):>12,.0f}  (one Rust LanderEnv, x2 for 2 cores)"
+        )
     for venv in vectors.values():
         venv.close()
 

@@ -121,19 +121,28 @@ def test_core_rejects_bad_arrays_with_named_arguments():
         _sasc.preset_layout("cave")
 
 
-def test_batch_equals_single_env_stepping_and_is_thread_independent():
+@pytest.mark.parametrize("name", ["open", "moving", "passage"])
+def test_batch_is_thread_independent(name):
     n, steps = 64, 150
-    layout = _sasc.preset_layout("passage")
+    layout = _sasc.preset_layout(name)
     rng = np.random.default_rng(5)
     actions = rng.uniform(-1, 1, (steps, n, 2))
     runs = []
-    for threads in (1, 2):
+    for threads in (1, 2, 3):
         b = _sasc.BatchLander(layout, n, 9, None, 100)
         b.set_threads(threads)
         runs.append([b.step(a) for a in actions])
-    for s1, s2 in zip(*runs, strict=True):
-        for x, y in zip(s1, s2, strict=True):
-            np.testing.assert_array_equal(x, y)
+    for s1, *rest in zip(*runs, strict=True):
+        for other in rest:
+            for x, y in zip(s1, other, strict=True):
+                np.testing.assert_array_equal(x, y)
+
+
+def test_batch_equals_single_env_stepping():
+    n = 64
+    layout = _sasc.preset_layout("passage")
+    rng = np.random.default_rng(5)
+    actions = rng.uniform(-1, 1, (150, n, 2))
     # Same seeds through single cores: BatchLander's env i with seed s equals
     # a LanderCore reset with the same seed -- compare via the first reset.
     b = _sasc.BatchLander(layout, n, 9, None, 100)
@@ -155,27 +164,35 @@ def test_batch_equals_single_env_stepping_and_is_thread_independent():
     assert total > 0
 
 
-def test_batch_envs_equal_single_cores_with_the_same_seeds():
-    layout = _sasc.preset_layout("moving")
-    n = 8
+@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("name", ["open", "moving", "passage"])
+def test_batch_envs_equal_single_cores_with_the_same_seeds(name, threads):
+    # Bit for bit, through auto-resets: env i follows a LanderCore reset with
+    # the batch's episode seed for it, whatever the thread count.
+    layout = _sasc.preset_layout(name)
+    n = 40  # two threads need >= 32 envs
     b = _sasc.BatchLander(layout, n, 123)
+    b.set_threads(threads)
     seeds = b.episode_seeds()
     cores = [_sasc.LanderCore(layout) for _ in range(n)]
     states = np.array([c.reset(int(s)) for c, s in zip(cores, seeds, strict=True)])
     np.testing.assert_array_equal(states, b.states())
     rng = np.random.default_rng(1)
-    live = np.ones(n, dtype=bool)
+    ends = 0
     for _ in range(150):
         a = rng.uniform(-1, 1, (n, 2))
         bs, br, codes, trunc, term = b.step(a)
-        for i in np.flatnonzero(live):
+        seeds = b.episode_seeds()
+        for i in range(n):
             s, r, outcome, *_ = cores[i].step(a[i])
             np.testing.assert_array_equal(term[i], s)
             assert br[i] == r
             assert codes[i] == sasc.envs.OUTCOMES.index(outcome)
             if outcome is not None:
-                live[i] = False
-    assert not live.all(), "some episode should end within 3 s of random actions"
+                ends += 1
+                cores[i].reset(int(seeds[i]))
+            np.testing.assert_array_equal(bs[i], cores[i].state)
+    assert ends > n, "episodes end and reset within 3 s of random actions"
 
 
 def test_rgb_array_frames_are_nonblank_and_change():

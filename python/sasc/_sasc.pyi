@@ -22,6 +22,7 @@ __all__ = [
     "limits",
     "SafetyController",
     "preset_layout",
+    "single_env_rate",
     "validate_layout",
 ]
 
@@ -36,6 +37,9 @@ def validate_layout(json: str) -> None:
 
 def limits() -> dict[str, float]:
     """The documented input limits of the core by name (docs/limits.md)."""
+
+def single_env_rate(layout_json: str, steps: int) -> float:
+    """Steps/s of one env in a Rust loop (random actions, resets included)."""
 
 @final
 class LanderCore:

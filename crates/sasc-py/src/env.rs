@@ -720,7 +720,32 @@ impl BatchLander {
     }
 }
 
+/// single_env_rate(layout_json: str, steps: int) -> float
+///
+/// Steps per second of one env stepped `steps` times in a Rust loop with
+/// uniform random actions (resets included, GIL released): the limit a
+/// `BatchLander` thread is measured against (benches/bench_env.py).
+#[pyfunction]
+fn single_env_rate(py: Python<'_>, layout_json: &str, steps: u64) -> PyResult<f64> {
+    let layout = Layout::from_json(layout_json).py()?;
+    let mut env = LanderEnv::new(layout, EnvConfig::default()).py()?;
+    py.detach(|| {
+        let (mut rng, mut seed) = (sasc_core::rng::Rng::new(0), 0);
+        let t0 = std::time::Instant::now();
+        for _ in 0..steps {
+            let a = [rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)];
+            if env.step(a)?.outcome.is_some() {
+                seed += 1;
+                env.reset(seed);
+            }
+        }
+        Ok(steps as f64 / t0.elapsed().as_secs_f64().max(1e-9))
+    })
+    .py()
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(single_env_rate, m)?)?;
     m.add_class::<LanderCore>()?;
     m.add_class::<BatchLander>()?;
     Ok(())
