@@ -23,6 +23,7 @@ __all__ = [
     "limits",
     "SafetyController",
     "preset_layout",
+    "single_env_rate",
     "validate_layout",
 ]
 
@@ -40,6 +41,9 @@ def limits() -> dict[str, float]:
 
 def action_to_engine(main: float, side: float) -> tuple[float, float]:
     """The env's engine command (main power, signed side power) for a stick command."""
+
+def single_env_rate(layout_json: str, steps: int) -> float:
+    """Steps/s of one env in a Rust loop (random actions, resets included)."""
 
 @final
 class LanderCore:
