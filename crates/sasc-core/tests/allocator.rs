@@ -3,25 +3,16 @@
 
 mod common_model;
 
-use common_model::fitted;
+use common_model::{context, fitted, still};
 use sasc_core::allocator::{Allocator, Mode, OnDisagree, Reason, UnsafePredicate};
 use sasc_core::cost::SafetyCost;
 use sasc_core::sac::SacConfig;
 use sasc_core::shared::SharedController;
-use sasc_core::{Circle, SafetyContext};
+use sasc_core::SafetyContext;
 use std::sync::Arc;
 
 fn ctx() -> SafetyContext {
-    SafetyContext {
-        legs_crash: false,
-        ground_y: 0.0,
-        bounds: [0.0, 20.0, 0.0, 18.0],
-        obstacles: vec![Circle {
-            center: [14.0, 10.0],
-            radius: 1.0,
-            velocity: [0.0, 0.0],
-        }],
-    }
+    context(0.0, [0.0, 20.0, 0.0, 18.0], vec![still([14.0, 10.0], 1.0)])
 }
 
 #[test]

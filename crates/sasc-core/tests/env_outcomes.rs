@@ -2,14 +2,26 @@
 //! ground (hull only; resting on the legs is fine), crash into a static or
 //! moving obstacle, out of bounds, and success at the finish line.
 
+mod common_model;
+
+use common_model::spawner;
 use sasc_core::env::{EnvConfig, LanderEnv, Outcome};
-use sasc_core::layout::{Layout, Side, Spawner};
+use sasc_core::layout::{Layout, Side};
 use sasc_core::{Circle, SascError};
 
 fn env(layout: Layout) -> LanderEnv {
     let mut c = EnvConfig::default();
     c.physics.initial_random = 0.0;
     LanderEnv::new(layout, c).unwrap()
+}
+
+/// The three study environments.
+fn all_layouts() -> [Layout; 3] {
+    [
+        Layout::open(),
+        Layout::moving_obstacles(),
+        Layout::passage(),
+    ]
 }
 
 fn run(env: &mut LanderEnv, action: [f64; 2], max: usize) -> Option<Outcome> {
@@ -23,11 +35,7 @@ fn run(env: &mut LanderEnv, action: [f64; 2], max: usize) -> Option<Outcome> {
 
 #[test]
 fn upside_down_lander_crashes_on_the_ground() {
-    for layout in [
-        Layout::open(),
-        Layout::moving_obstacles(),
-        Layout::passage(),
-    ] {
+    for layout in all_layouts() {
         let mut e = env(layout);
         e.reset_to(0, &[8.0, 2.5, std::f64::consts::PI, 0.0, -1.0, 0.0])
             .unwrap();
@@ -55,11 +63,7 @@ fn leaving_the_world_is_out_of_bounds() {
 
 #[test]
 fn crossing_the_finish_line_succeeds_and_ends_the_episode() {
-    for layout in [
-        Layout::open(),
-        Layout::moving_obstacles(),
-        Layout::passage(),
-    ] {
+    for layout in all_layouts() {
         let mut e = env(layout);
         e.reset_to(0, &[33.0, 10.0, 0.0, 4.0, 0.0, 0.0]).unwrap();
         assert_eq!(run(&mut e, [0.0, 0.0], 50), Some(Outcome::Success));
@@ -83,12 +87,7 @@ fn flying_into_a_static_obstacle_crashes() {
 #[test]
 fn a_moving_obstacle_spawns_at_the_lander_height_and_hits_it() {
     let mut layout = Layout::moving_obstacles();
-    layout.spawner = Some(Spawner {
-        radius: [1.5, 1.5],
-        speed: [10.0, 10.0],
-        side: Side::Right,
-        delay: [0.0, 0.0],
-    });
+    layout.spawner = Some(spawner([1.5, 1.5], [10.0, 10.0], Side::Right));
     let mut e = env(layout);
     e.reset_to(0, &[30.0, 12.0, 0.0, 0.0, 5.0, 0.0]).unwrap();
     let ctx = e.safety_context();

@@ -249,14 +249,10 @@ fn paper_fast_path_equals_the_generic_path() {
     let (mut wf, mut wg) = (m.workspace(), g.workspace());
     let mut r = common_model::Lcg(5);
     for _ in 0..500 {
-        let x = [
-            r.range(0.0, 20.0),
-            r.range(0.0, 15.0),
-            r.range(-3.0, 3.0),
-            r.range(-5.0, 5.0),
-            r.range(-5.0, 5.0),
-            r.range(-2.0, 2.0),
-        ];
+        let x = r.state(
+            [0.0, 0.0, -3.0, -5.0, -5.0, -2.0],
+            [20.0, 15.0, 3.0, 5.0, 5.0, 2.0],
+        );
         let u = [r.range(0.0, 1.0), r.range(-1.0, 1.0)];
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + a.abs());
         let (pf, af, bf) = m.step_jac_ws(&x, &u, &mut wf);

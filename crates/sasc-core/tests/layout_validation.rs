@@ -1,8 +1,11 @@
 //! `Layout::validate` rejects inconsistent layouts with a message saying
 //! what is wrong, and `LanderEnv::new` refuses them.
 
+mod common_model;
+
+use common_model::spawner;
 use sasc_core::env::{EnvConfig, LanderEnv};
-use sasc_core::layout::{Layout, Side, Spawner};
+use sasc_core::layout::{Layout, Side};
 use sasc_core::{Circle, SascError};
 
 fn err(l: &Layout) -> String {
@@ -59,20 +62,10 @@ fn bad_layouts_are_rejected_with_clear_messages() {
     assert!(err(&l).contains("ground_y"));
 
     let mut l = Layout::open();
-    l.spawner = Some(Spawner {
-        radius: [2.0, 1.0],
-        speed: [1.0, 2.0],
-        side: Side::Left,
-        delay: [0.0, 0.0],
-    });
+    l.spawner = Some(spawner([2.0, 1.0], [1.0, 2.0], Side::Left));
     assert!(err(&l).contains("spawner.radius"));
     let mut l = Layout::open();
-    l.spawner = Some(Spawner {
-        radius: [1.0, 1.0],
-        speed: [0.0, 2.0],
-        side: Side::Left,
-        delay: [0.0, 0.0],
-    });
+    l.spawner = Some(spawner([1.0, 1.0], [0.0, 2.0], Side::Left));
     assert!(err(&l).contains("spawner.speed"));
 
     let mut l = Layout::open();

@@ -2,13 +2,16 @@
 //! boundary, before anything is allocated, with errors naming the argument
 //! (issue #13, failures 1, 2, 3, 7).
 
+mod common_model;
+
+use common_model::{context, still};
 use sasc_core::batch::BatchEnv;
 use sasc_core::env::{EnvConfig, LanderEnv};
 use sasc_core::layout::Layout;
 use sasc_core::limits::{MAX_BATCH_ENVS, MAX_RECORD_STEPS};
 use sasc_core::rollout::Recorder;
 use sasc_core::sac::SacConfig;
-use sasc_core::{Circle, SafetyContext, SascError};
+use sasc_core::SascError;
 
 fn arg_name(r: Result<impl std::fmt::Debug, SascError>) -> String {
     match r {
@@ -72,16 +75,7 @@ fn allocation_sizes_are_checked_before_allocating() {
 
 #[test]
 fn context_with_negative_radius_or_disordered_bounds_is_refused() {
-    let mut ctx = SafetyContext {
-        legs_crash: false,
-        ground_y: 1.0,
-        bounds: [0.0, 40.0, 0.0, 20.0],
-        obstacles: vec![Circle {
-            center: [12.0, 5.0],
-            radius: 1.5,
-            velocity: [0.0, 0.0],
-        }],
-    };
+    let mut ctx = context(1.0, [0.0, 40.0, 0.0, 20.0], vec![still([12.0, 5.0], 1.5)]);
     ctx.validate().unwrap();
     ctx.obstacles[0].radius = -1.5;
     assert_eq!(arg_name(ctx.validate()), "context.obstacles[0].radius");

@@ -4,19 +4,14 @@
 
 mod common_model;
 
-use common_model::{fitted, truth, Lcg};
+use common_model::{context, fitted, truth, Lcg};
 use sasc_core::cost::SafetyCost;
 use sasc_core::sac::{action_to_engine, Sac, SacConfig};
 use sasc_core::{SafetyContext, SascError};
 use std::sync::Arc;
 
 fn ctx() -> SafetyContext {
-    SafetyContext {
-        legs_crash: false,
-        ground_y: 0.0,
-        bounds: [0.0, 20.0, 0.0, 18.0],
-        obstacles: vec![],
-    }
+    context(0.0, [0.0, 20.0, 0.0, 18.0], vec![])
 }
 
 #[test]
@@ -27,14 +22,10 @@ fn hovers_from_varied_starts_on_the_true_system() {
     let c = ctx();
     let mut failed = Vec::new();
     for start in 0..40 {
-        let mut x = [
-            r.range(6.0, 14.0),
-            r.range(6.0, 12.0),
-            r.range(-0.4, 0.4),
-            r.range(-1.5, 1.5),
-            r.range(-2.0, 1.0),
-            r.range(-0.5, 0.5),
-        ];
+        let mut x = r.state(
+            [6.0, 6.0, -0.4, -1.5, -2.0, -0.5],
+            [14.0, 12.0, 0.4, 1.5, 1.0, 0.5],
+        );
         for _ in 0..500 {
             let out = sac.compute(&x, &c, &[0.0, 0.0]).unwrap();
             assert!(out.u_a.iter().all(|v| v.is_finite() && v.abs() <= 1.0));

@@ -3,6 +3,8 @@
 #![allow(dead_code)]
 
 use sasc_core::koopman::{Edmd, KoopmanModel, ModelInput, PaperBasis};
+use sasc_core::layout::{Side, Spawner};
+use sasc_core::{Circle, SafetyContext};
 use std::sync::Arc;
 
 pub const DT: f64 = 0.02;
@@ -36,6 +38,31 @@ impl Lcg {
     pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
         lo + (hi - lo) * self.unit()
     }
+    /// A state drawn component by component (in index order) from
+    /// `[lo[i], hi[i])`.
+    pub fn state(&mut self, lo: [f64; 6], hi: [f64; 6]) -> [f64; 6] {
+        std::array::from_fn(|i| self.range(lo[i], hi[i]))
+    }
+}
+
+/// A safety context with the given ground, bounds and obstacles, legs never
+/// crashing.
+pub fn context(ground_y: f64, bounds: [f64; 4], obstacles: Vec<Circle>) -> SafetyContext {
+    SafetyContext {
+        legs_crash: false,
+        ground_y,
+        bounds,
+        obstacles,
+    }
+}
+
+/// A still circular obstacle.
+pub fn still(center: [f64; 2], radius: f64) -> Circle {
+    Circle {
+        center,
+        radius,
+        velocity: [0.0, 0.0],
+    }
 }
 
 /// `n_traj` trajectories of `len` steps with random inputs from random starts.
@@ -43,14 +70,10 @@ pub fn data(n_traj: usize, len: usize, seed: u64) -> Vec<(Vec<f64>, Vec<f64>)> {
     let mut r = Lcg(seed);
     (0..n_traj)
         .map(|_| {
-            let mut x = [
-                r.range(2.0, 18.0),
-                r.range(3.0, 15.0),
-                r.range(-0.5, 0.5),
-                r.range(-2.0, 2.0),
-                r.range(-2.0, 2.0),
-                r.range(-1.0, 1.0),
-            ];
+            let mut x = r.state(
+                [2.0, 3.0, -0.5, -2.0, -2.0, -1.0],
+                [18.0, 15.0, 0.5, 2.0, 2.0, 1.0],
+            );
             let mut s = x.to_vec();
             let mut a = Vec::new();
             for _ in 0..len {
@@ -71,4 +94,15 @@ pub fn fitted() -> KoopmanModel {
         e.add_trajectory(&s, &a).unwrap();
     }
     e.fit(0.0).unwrap()
+}
+
+/// A spawner of obstacles with the given radius and speed ranges, from the
+/// given side, without delay.
+pub fn spawner(radius: [f64; 2], speed: [f64; 2], side: Side) -> Spawner {
+    Spawner {
+        radius,
+        speed,
+        side,
+        delay: [0.0, 0.0],
+    }
 }
