@@ -46,8 +46,9 @@ def register(subparsers) -> None:
     from sasc.bench.matrix import CONFIGS, OPERATORS, WORLDS  # noqa: PLC0415
     from sasc.cli import add_command_group  # noqa: PLC0415
 
-    help = "benchmarks (safety across worlds and operators)"
-    sub = add_command_group(subparsers, "bench", help, "{safety}")
+    sub = add_command_group(
+        subparsers, "bench", "benchmarks (safety across worlds and operators)", "{safety}"
+    )
     p = sub.add_parser(
         "safety",
         help="fly world x operator cells alone and under shared control",

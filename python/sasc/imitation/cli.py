@@ -151,6 +151,11 @@ def run_il_step(run_dir: Path, args: argparse.Namespace) -> Path | None:
         return None
 
 
+def _add_choice(parser, flag: str, choices: tuple[str, ...], help: str) -> None:
+    """``flag`` takes one of ``choices``, the first being the default."""
+    parser.add_argument(flag, choices=choices, default=choices[0], help=help)
+
+
 def register(subparsers) -> None:
     """Adds ``il train`` and ``il eval`` to the ``sasc`` command's subparsers."""
     from sasc.cli import add_command_group
@@ -184,11 +189,8 @@ def register(subparsers) -> None:
     )
     tr.add_argument("--seed", type=int, default=0, help="training seed (default 0)")
     add_train_options(tr)
-    tr.add_argument(
-        "--label",
-        choices=("u_h", "u"),
-        default="u_h",
-        help="learn the operator's command u_h (default) or the applied u",
+    _add_choice(
+        tr, "--label", ("u_h", "u"), "learn the operator's command u_h (default) or the applied u"
     )
     tr.add_argument(
         "--paradigm", choices=("shared", "user"), help="trials to learn from (default shared)"
@@ -201,17 +203,17 @@ def register(subparsers) -> None:
     ev.add_argument("--episodes", type=int, default=10, help="episodes per env and policy")
     ev.add_argument("--env", nargs="+", choices=ENVS, help="evaluate these environments only")
     ev.add_argument("--seed", type=int, default=0, help="seed of the fresh start states")
-    ev.add_argument(
+    _add_choice(
+        ev,
         "--starts",
-        choices=("fresh", "demonstrations"),
-        default="fresh",
-        help="fresh held-out starts (default) or the demonstrations' own",
+        ("fresh", "demonstrations"),
+        "fresh held-out starts (default) or the demonstrations' own",
     )
-    ev.add_argument(
+    _add_choice(
+        ev,
         "--backend",
-        choices=("core", "gym"),
-        default="core",
-        help="fly the Rust core as the study does (default) or the gym env",
+        ("core", "gym"),
+        "fly the Rust core as the study does (default) or the gym env",
     )
     ev.add_argument("--pooled", action="store_true", help="evaluate il/policy-all in every env")
     ev.add_argument("--max-time", type=float, help="episode time limit in s (default: the run's)")
