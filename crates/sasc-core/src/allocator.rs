@@ -195,7 +195,7 @@ impl Default for UnsafePredicate {
             obstacle_clearance: Some(0.4),
             // Ground, edges and tilt are left to the recoverability check:
             // fixed limits there held racing pilots back until their time ran
-            // out (docs/control.md, "Unsafe predicate").
+            // out (docs/control.md, "Recoverability").
             ground_distance: None,
             edge_distance: None,
             tilt: None,

@@ -10,12 +10,12 @@
 //! delays (a shared machine) does not hold the call up: the others steal its
 //! chunks.
 //!
-//! Speed: each env owns a rapier world (~35 KiB of heap), so a batch step
-//! walks N worlds that are cold in cache, where a single env's stays hot
-//! (measured one-thread CPU time per env-step: N = 16 5.4 us, N = 256 7.5-8
-//! us, N = 4096 13 us, a single env 5.0 us; `examples/profile_step.rs`). The
-//! per-step solver scratch is one per thread (see `Lander::step`), which
-//! takes ~10% off at N >= 256; the worlds themselves are what is left.
+//! Speed: each env owns a rapier world, so a batch step walks N worlds that
+//! are cold in cache, where a single env's stays hot; that, not rapier's
+//! allocations, is why a batch env-step costs more than a single env's. The
+//! per-step solver scratch is one per thread (see `Lander::step`) rather
+//! than per world. Figures and the command that measures them:
+//! docs/ecosystem.md, "Speed".
 
 use rayon::prelude::*;
 
@@ -26,8 +26,8 @@ use crate::limits::{ensure_count, MAX_BATCH_ENVS};
 use crate::rng::{derive_seed, Rng};
 use crate::scene::{State, STATE_DIM};
 
-/// Minimum envs per thread worth waking a worker (a wake-up costs ~10 us,
-/// an env step ~5-8 us).
+/// Minimum envs per thread worth waking a worker: a wake-up costs about as
+/// much as a couple of env steps (docs/ecosystem.md, "Speed").
 const MIN_PER_THREAD: usize = 16;
 /// Chunks per thread: enough to rebalance when a worker is delayed, few
 /// enough that each thread walks long runs of neighbouring envs.

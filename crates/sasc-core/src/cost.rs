@@ -111,10 +111,10 @@ const NEGLIGIBLE_RATIO: [f64; 15] = [
     1.7782794100389228,
 ];
 
-/// Default [`SafetyCost::ground_speed_scale`] (s): off. 0.35 s measured (docs/control.md,
-/// fourth shift): pi_il-sc ground crashes in the open env 40% -> 30% and quick-study
-/// shared success 94 -> 95%, but the dev population's passage arm one trial worse
-/// (7 of 12); too close to call, so the default stays the earlier behaviour.
+/// Default [`SafetyCost::ground_speed_scale`] (s): off. A speed-grown ground
+/// scale made no difference to tell apart from noise in the full study
+/// (docs/control.md, "Measured effect"), so the default keeps the plain
+/// ground barrier.
 const GROUND_SPEED_SCALE: f64 = 0.0;
 
 /// x^n by squaring, inlined (`powi` is a libm call on the hot path).

@@ -73,10 +73,10 @@ const STAB_KVY: f64 = 2.0;
 const STAB_TILT: f64 = 0.3;
 /// Attitude cascade: wanted spin = K_SPIN (theta* - theta), angular
 /// acceleration = K_ATT (spin* - omega). With the side engine dead below
-/// half thrust, the operators' softer gains (2, 4) left commands under the
-/// dead zone and the hover swung +-3 m/s in a 5 s limit cycle; (2.5, 5)
-/// damps it (moving-env autonomy-alone hover 96% -> 100%) with shared
-/// control as before; (3, 6) stalls shared trials (docs/control.md).
+/// half thrust, the operators' softer gains left commands under the dead
+/// zone and the hover swung in a limit cycle; these damp it without the
+/// stiffer gains' stalling of shared trials (docs/control.md, "Measured
+/// effect").
 const STAB_K_SPIN: f64 = 2.5;
 const STAB_K_ATT: f64 = 5.0;
 /// Obstacle dodge of the stabilising nominal: obstacles whose closest

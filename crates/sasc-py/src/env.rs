@@ -50,8 +50,8 @@ pub struct LanderCore {
 
 impl LanderCore {
     /// Gymnasium's info dict (docs/CONTRACTS.md keys), every array fresh so
-    /// that callers may keep infos. Built here rather than in Python: the
-    /// Python-built dict made `LanderEnv.step` 8.3 -> 9.1 us.
+    /// that callers may keep infos. Built here rather than in Python, which
+    /// is slower per step (docs/ecosystem.md, "Speed").
     fn info<'py>(
         &self,
         py: Python<'py>,

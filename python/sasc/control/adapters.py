@@ -26,8 +26,8 @@ BOX2D_W = 600 / BOX2D_SCALE  # world width, m
 BOX2D_H = 400 / BOX2D_SCALE  # viewport height, m
 BOX2D_DT = 1.0 / 50.0
 #: Half-width of the window of terrain under the lander taken as "ground" (m): the
-#: feet's span (+-0.985 m). A 2 m window took a hill beside the pad for the ground
-#: under a landed lander and forbade 2 of 3 of the heuristic pilot's landings.
+#: feet's span (+-0.985 m). A wider window takes a hill beside the pad for the ground
+#: under a landed lander (docs/control.md, "State adapters").
 BOX2D_GROUND_WINDOW = 1.0
 
 
@@ -128,7 +128,7 @@ def adapter_for(env: Any) -> StateAdapter:
 #: Controller options for Gymnasium's Box2D lander. Its world is 20 m wide and the
 #: lander starts in the middle: a wider edge barrier than the library default keeps the
 #: hover centred; the sasc worlds (40 m wide, start near the left edge) are best at the
-#: default (measured effect: docs/worlds.md; docs/control.md, "Fourth shift").
+#: default (measured effect: docs/worlds.md; docs/control.md, "Measured effect").
 BOX2D_CONFIG: ControllerOptions = {"edge_scale": 6.0}
 
 
