@@ -98,8 +98,9 @@ const DODGE_GROUND: f64 = 4.0;
 const DODGE_TOP: f64 = 2.0;
 
 /// max(cos theta, 0.5) of the stabilising feedback's tilt compensation, by
-/// its 4th-order Taylor polynomial (within 0.4% where cos > 0.5; a libm cos
-/// per horizon step was a tenth of a decision's time).
+/// its 4th-order Taylor polynomial (within 0.4% where cos > 0.5): a libm cos
+/// per horizon step is a visible share of a decision's time (docs/control.md,
+/// "Measured effect").
 #[inline(always)]
 fn tilt_factor(theta: f64) -> f64 {
     if theta.abs() >= std::f64::consts::FRAC_PI_3 {
