@@ -124,46 +124,42 @@ impl EnvConfig {
     /// Checks every number against its documented limit (`crate::limits`).
     pub fn validate(&self) -> Result<()> {
         let p = &self.physics;
-        ensure_range(
-            "config.physics.gravity",
-            p.gravity,
-            -MAX_GRAVITY,
-            MAX_GRAVITY,
-            " m/s^2",
-        )?;
-        for (name, v) in [
-            ("main_engine_power", p.main_engine_power),
-            ("side_engine_power", p.side_engine_power),
-        ] {
-            ensure_range(
-                &format!("config.physics.{name}"),
-                v,
+        // (field, value, lower, upper, unit): one row per physical number.
+        let ranges = [
+            ("gravity", p.gravity, -MAX_GRAVITY, MAX_GRAVITY, " m/s^2"),
+            (
+                "main_engine_power",
+                p.main_engine_power,
                 0.0,
                 MAX_ENGINE_POWER,
                 "",
-            )?;
+            ),
+            (
+                "side_engine_power",
+                p.side_engine_power,
+                0.0,
+                MAX_ENGINE_POWER,
+                "",
+            ),
+            (
+                "initial_random",
+                p.initial_random,
+                0.0,
+                MAX_INITIAL_RANDOM,
+                " N",
+            ),
+            ("wind_power", p.wind_power, 0.0, MAX_WIND, " N"),
+            (
+                "turbulence_power",
+                p.turbulence_power,
+                0.0,
+                MAX_WIND,
+                " N m",
+            ),
+        ];
+        for (name, v, lo, hi, unit) in ranges {
+            ensure_range(&format!("config.physics.{name}"), v, lo, hi, unit)?;
         }
-        ensure_range(
-            "config.physics.initial_random",
-            p.initial_random,
-            0.0,
-            MAX_INITIAL_RANDOM,
-            " N",
-        )?;
-        ensure_range(
-            "config.physics.wind_power",
-            p.wind_power,
-            0.0,
-            MAX_WIND,
-            " N",
-        )?;
-        ensure_range(
-            "config.physics.turbulence_power",
-            p.turbulence_power,
-            0.0,
-            MAX_WIND,
-            " N m",
-        )?;
         for (name, n) in [
             ("substeps", p.substeps),
             ("pgs_iterations", p.pgs_iterations),

@@ -260,6 +260,33 @@ pub fn basis_by_name(name: &str) -> Option<std::sync::Arc<dyn Basis>> {
 mod tests {
     use super::*;
 
+    /// Central differences of `f` (`d` outputs at the point `at`) against `jac`
+    /// (d x N, row-major).
+    fn assert_jacobian<const N: usize>(
+        what: &str,
+        at: [f64; N],
+        d: usize,
+        jac: &[f64],
+        f: impl Fn(&[f64; N], &mut [f64]),
+    ) {
+        let (mut p, mut m) = (vec![0.0; d], vec![0.0; d]);
+        let h = 1e-6;
+        for j in 0..N {
+            let (mut ap, mut am) = (at, at);
+            ap[j] += h;
+            am[j] -= h;
+            f(&ap, &mut p);
+            f(&am, &mut m);
+            for i in 0..d {
+                let fd = (p[i] - m[i]) / (2.0 * h);
+                assert!(
+                    (fd - jac[i * N + j]).abs() < 1e-7,
+                    "{what} term {i} dim {j}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn jacobians_match_finite_differences() {
         let b = PaperBasis;
@@ -269,30 +296,8 @@ mod tests {
         let (mut jx, mut ju) = (vec![0.0; d * 6], vec![0.0; d * 2]);
         b.jac_x(&x, &u, &mut jx);
         b.jac_u(&x, &u, &mut ju);
-        let (mut p, mut m) = (vec![0.0; d], vec![0.0; d]);
-        let h = 1e-6;
-        for j in 0..6 {
-            let (mut xp, mut xm) = (x, x);
-            xp[j] += h;
-            xm[j] -= h;
-            b.eval(&xp, &u, &mut p);
-            b.eval(&xm, &u, &mut m);
-            for i in 0..d {
-                let fd = (p[i] - m[i]) / (2.0 * h);
-                assert!((fd - jx[i * 6 + j]).abs() < 1e-7, "x term {i} dim {j}");
-            }
-        }
-        for j in 0..2 {
-            let (mut up, mut um) = (u, u);
-            up[j] += h;
-            um[j] -= h;
-            b.eval(&x, &up, &mut p);
-            b.eval(&x, &um, &mut m);
-            for i in 0..d {
-                let fd = (p[i] - m[i]) / (2.0 * h);
-                assert!((fd - ju[i * 2 + j]).abs() < 1e-7, "u term {i} dim {j}");
-            }
-        }
+        assert_jacobian("x", x, d, &jx, |xs, out| b.eval(xs, &u, out));
+        assert_jacobian("u", u, d, &ju, |us, out| b.eval(&x, us, out));
         assert_eq!(b.term_names().len(), d);
     }
 
