@@ -99,3 +99,30 @@ def test_study_run_with_il_writes_the_report_with_the_imitation_section(tmp_path
         assert f"](../il/{env}.png)" in report
         # the policy evaluated in an env was trained on that env's demonstrations only
         assert summary["policies"][env]["envs"] == [env]
+
+
+def test_sweep_with_il_aggregates_imitation_over_seeds_and_resumes(tmp_path):
+    """``sasc study sweep --with-il``: pi_il per seed, evaluated on starts from that seed."""
+    pytest.importorskip("sasc.control")
+    import numpy as np
+    from sasc.cli import main
+
+    out = tmp_path / "sw"
+    args = ["study", "sweep", "--seeds", "7", "8", "--out", str(out), "--participants", "2",
+            "--trials", "1", "--envs", "open", "--workers", "1", "--no-progress",
+            "--with-il", "--il-epochs", "2", "--il-episodes", "2"]  # fmt: skip
+    assert main(args) == 0
+    per = {}
+    for s in (7, 8):
+        il = json.loads((out / f"seed_{s}" / "il" / "summary.json").read_text())
+        assert il["settings"]["seed"] == s and il["settings"]["episodes"] == 2
+        per[s] = il["per_env"]["open"]
+    sweep = json.loads((out / "sweep.json").read_text())
+    for pol in ("pi_il", "pi_il_sc"):
+        cell = sweep["imitation"]["open"][pol]["success"]
+        assert cell["n"] == 2
+        assert cell["mean"] == pytest.approx(np.mean([per[s][pol]["success"] for s in per]))
+    assert "## Imitation: pi_il vs pi_il-sc" in (out / "sweep.md").read_text()
+    stamp = (out / "seed_7" / "il" / "summary.json").stat().st_mtime_ns
+    assert main(args) == 0  # resumes: the stored imitation summary is kept
+    assert (out / "seed_7" / "il" / "summary.json").stat().st_mtime_ns == stamp

@@ -45,14 +45,7 @@ def test_sweep_resumes_and_refuses_another_protocol(tmp_path):
 
 def test_findings_count_only_seeds_where_the_figure_exists():
     envs = ("open",)
-    base = {
-        "fig4": {k: {"user": 0.4, "shared": 0.9, "p": 0.001} for k in ("all", "open")},
-        "table2": {k: {"first": 0.6, "second": 0.7, "p": 0.3} for k in ("all", "open")},
-        "table1": {
-            m: {"open": {"user": 10.0, "shared": 20.0}}
-            for m in ("path_length", "trial_time", "final_speed", "final_heading_deg")
-        },
-    }
+    base = _one_seed_summary()
     worse = json.loads(json.dumps(base))
     worse["fig4"]["open"]["p"] = 0.2
     worse["table1"]["trial_time"]["open"]["shared"] = None
@@ -85,3 +78,26 @@ def test_cli_sweep_real_flight_small(tmp_path, capsys):
     assert summary["envs"] == ["open"]
     assert summary["config"]["trial_fn"] == "sasc.operators.trial:run_trial"
     assert main([*argv[:-1]]) == 0  # resumes (with progress shown)
+
+
+def test_imitation_is_summarised_only_when_every_seed_has_it():
+    envs = ("open",)
+    base = _one_seed_summary()
+    il = {"open": {"pi_il": {"success": 0.5}, "pi_il_sc": {"success": 0.9}}}
+    il2 = {"open": {"pi_il": {"success": 0.7}, "pi_il_sc": {"success": 1.0}}}
+    both = summarise({1: base, 2: _one_seed_summary()}, envs, {1: il, 2: il2})
+    assert both["imitation"]["open"]["pi_il"]["success"]["mean"] == pytest.approx(0.6)
+    assert both["imitation"]["open"]["pi_il_sc"]["success"]["sd"] == pytest.approx(0.0707, 1e-3)
+    one = summarise({1: base, 2: _one_seed_summary()}, envs, {1: il})
+    assert "imitation" not in one
+
+
+def _one_seed_summary() -> dict:
+    return {
+        "fig4": {k: {"user": 0.4, "shared": 0.9, "p": 0.001} for k in ("all", "open")},
+        "table2": {k: {"first": 0.6, "second": 0.7, "p": 0.3} for k in ("all", "open")},
+        "table1": {
+            m: {"open": {"user": 10.0, "shared": 20.0}}
+            for m in ("path_length", "trial_time", "final_speed", "final_heading_deg")
+        },
+    }

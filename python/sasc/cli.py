@@ -114,6 +114,15 @@ def _cmd_study_sweep(args) -> int:
     from sasc.study.runner import DEFAULT_TRIAL_FN  # noqa: PLC0415
     from sasc.study.sweep import run_sweep  # noqa: PLC0415
 
+    after_seed = None
+    if getattr(args, "with_il", False):
+        from sasc.imitation.cli import run_il_step  # noqa: PLC0415
+
+        def after_seed(run_dir, seed):
+            # Resumable: a seed whose imitation summary is stored is not trained again.
+            if not (run_dir / "il" / "summary.json").exists():
+                run_il_step(run_dir, args, eval_seed=seed)
+
     summary = run_sweep(
         args.out,
         args.seeds,
@@ -122,6 +131,7 @@ def _cmd_study_sweep(args) -> int:
         envs=args.envs,
         trial_fn=args.trial_fn or DEFAULT_TRIAL_FN,
         options=dict(args.option or []),
+        after_seed=after_seed,
         **run_options(args),
     )
     print(f"sweep over {len(summary['seeds'])} seeds: {args.out}/sweep.md, {args.out}/sweep.json")
@@ -210,6 +220,12 @@ def _add_study(subparsers) -> None:
     sweep.add_argument("--trial-fn", help=f"module:attr of the trial function ({DEFAULT_TRIAL_FN})")
     sweep.add_argument("--option", type=_option, action="append", metavar="KEY=VALUE")
     sweep.add_argument("--no-progress", action="store_true", help="no progress bars")
+    try:
+        from sasc.imitation.cli import add_study_il_options  # noqa: PLC0415
+    except ImportError:
+        pass
+    else:  # per seed: evaluation starts drawn from the population seed
+        add_study_il_options(sweep, episodes=30)
     sweep.set_defaults(func=_cmd_study_sweep)
     report = sub.add_parser(
         "report",

@@ -115,21 +115,31 @@ def add_train_options(
     p.add_argument(f"{o}head", choices=("factored", "joint"), help="output head (factored)")
 
 
-def add_study_il_options(run: argparse.ArgumentParser) -> None:
-    """``sasc study run --with-il [--il-epochs N] [--il-episodes N] ...``."""
+def add_study_il_options(run: argparse.ArgumentParser, episodes: int = 10) -> None:
+    """``sasc study run|sweep --with-il [--il-epochs N] [--il-episodes N] ...``."""
     g = run.add_argument_group(
         "imitation learning (--with-il)",
         "after the study: train pi_il per environment on its successful shared-control "
         "demonstrations, evaluate pi_il and pi_il-sc, and include them in the report",
     )
     g.add_argument("--with-il", action="store_true", help="train + evaluate pi_il after the study")
-    g.add_argument("--il-episodes", type=int, default=10, help="evaluation episodes per env (10)")
+    g.add_argument(
+        "--il-episodes",
+        type=int,
+        default=episodes,
+        help=f"evaluation episodes per env ({episodes})",
+    )
     g.add_argument("--il-seed", type=int, default=0, help="training and evaluation seed (0)")
     add_train_options(g, prefix="il-")
 
 
-def run_il_step(run_dir: Path, args: argparse.Namespace) -> Path | None:
+def run_il_step(
+    run_dir: Path, args: argparse.Namespace, eval_seed: int | None = None
+) -> Path | None:
     """The ``--with-il`` step of ``sasc study run``: :func:`~sasc.imitation.pipeline.run_il`.
+
+    ``eval_seed`` (default ``--il-seed``) seeds the evaluation's fresh starts; the sweep
+    passes each population seed, so a reporting seed's starts are held out too.
 
     Returns:
         ``il/summary.json``, or None when the run has no successful shared-control
@@ -143,7 +153,7 @@ def run_il_step(run_dir: Path, args: argparse.Namespace) -> Path | None:
             run_dir,
             config=train_config(args, prefix="il_"),
             episodes=args.il_episodes,
-            seed=args.il_seed,
+            seed=args.il_seed if eval_seed is None else eval_seed,
             progress=not getattr(args, "no_progress", False),
         )
     except InvalidArgumentError as e:

@@ -22,6 +22,7 @@ from sasc.analysis.report import ENV_NAMES
 from sasc.analysis.stats import mean_sd
 from sasc.analysis.tables import TABLE1_METRICS, fig4, table1, table2
 from sasc.errors import InvalidArgumentError
+from sasc.study.files import read_json
 from sasc.study.runner import DEFAULT_TRIAL_FN, run_study, study_config
 from sasc.study.storage import atomic_write_bytes, load_config, load_trials
 
@@ -29,6 +30,8 @@ from sasc.study.storage import atomic_write_bytes, load_config, load_trials
 PAPER_ALPHA = 0.005
 #: Conventional threshold for "significant" in Table 2 (the paper's p > 0.05 verdicts).
 TRAINING_ALPHA = 0.05
+#: Outcome shares of pi_il / pi_il-sc (``il/summary.json``) summarised over seeds.
+IL_METRICS = ("success", "crash_obstacle", "crash_ground", "timeout")
 
 
 def seed_dir(out_dir: str | os.PathLike, seed: int) -> Path:
@@ -65,6 +68,22 @@ def seed_summary(rows: list[dict], envs: Sequence[str]) -> dict:
             m: {e: {par: t1[m][e][par]["mean"] for par in ("user", "shared")} for e in envs}
             for m in TABLE1_METRICS
         },
+    }
+
+
+def il_seed_summary(run_dir: str | os.PathLike) -> dict | None:
+    """The imitation figures of one seed's run (``il/summary.json``), or None if absent.
+
+    Returns:
+        ``{env: {policy: {metric: share}}}`` for :data:`IL_METRICS`.
+    """
+    path = Path(run_dir) / "il" / "summary.json"
+    if not path.exists():
+        return None
+    per_env = read_json(path, "imitation summary").get("per_env", {})
+    return {
+        env: {pol: {m: cell[m] for m in IL_METRICS} for pol, cell in sorted(pols.items())}
+        for env, pols in sorted(per_env.items())
     }
 
 
@@ -149,8 +168,14 @@ def findings(envs: Sequence[str]) -> dict[str, tuple[str, Callable[[dict], bool 
     return out
 
 
-def summarise(per_seed: dict[int, dict], envs: Sequence[str]) -> dict:
-    """Aggregate per-seed summaries: every figure's mean/sd/n and findings' counts."""
+def summarise(
+    per_seed: dict[int, dict], envs: Sequence[str], il_per_seed: dict[int, dict] | None = None
+) -> dict:
+    """Aggregate per-seed summaries: every figure's mean/sd/n and findings' counts.
+
+    ``il_per_seed`` (seed -> :func:`il_seed_summary`) adds ``"imitation"``: the same
+    aggregate over the seeds, when every seed has imitation figures for the same envs.
+    """
     if not per_seed:
         raise InvalidArgumentError("summarise needs at least one seed's summary")
     seeds = sorted(per_seed)
@@ -165,7 +190,17 @@ def summarise(per_seed: dict[int, dict], envs: Sequence[str]) -> dict:
             "of": len(defined),
             "per_seed": {str(s): v for s, v in verdicts.items()},
         }
-    return {"seeds": seeds, "envs": list(envs), "figures": agg, "findings": held}
+    out = {"seeds": seeds, "envs": list(envs), "figures": agg, "findings": held}
+    il = [(il_per_seed or {}).get(s) for s in seeds]
+    if il and all(t is not None and _same_keys(t, il[0]) for t in il):
+        out["imitation"] = _tree_aggregate(il)
+    return out
+
+
+def _same_keys(a, b) -> bool:
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same_keys(a[k], b[k]) for k in a)
+    return not isinstance(a, dict) and not isinstance(b, dict)
 
 
 def _ms(cell: dict, scale: float = 1.0, digits: int = 1) -> str:
@@ -186,6 +221,22 @@ def _section(title: str, header: list[str], rows: list[list[str]], note: str = "
 
 def _pct(v: float | None) -> str:
     return "n/a" if v is None else f"{100 * v:.0f}%"
+
+
+def _imitation_section(il: dict, n_seeds: int) -> str:
+    rows = []
+    for env, pols in il.items():
+        for pol, cells in pols.items():
+            name = ENV_NAMES.get(env, env) if pol == "pi_il" else ""
+            shares = [_ms(cells[m], 100) for m in IL_METRICS]
+            rows.append([name, pol.replace("_sc", "-sc"), *shares])
+    note = (
+        f"Per seed: pi_il trained on that study's successful shared-control demonstrations, "
+        f"evaluated on fresh starts drawn from the population seed; shares in %, mean ± sd "
+        f"over {n_seeds} seeds. Paper: pi_il-sc avoids every obstacle.\n\n"
+    )
+    head = ["Env", "Policy", *(m.replace("_", " ") for m in IL_METRICS)]
+    return _section("Imitation: pi_il vs pi_il-sc", head, rows, note)
 
 
 def render_markdown(summary: dict, config: dict) -> str:
@@ -254,6 +305,8 @@ def render_markdown(summary: dict, config: dict) -> str:
     title = "Table 1: means over successful trials"
     note = "Ours: mean ± sd over seeds of the per-seed mean; paper: mean ± sd over its trials.\n\n"
     parts.append(_section(title, header, rows, note))
+    if "imitation" in summary:
+        parts.append(_imitation_section(summary["imitation"], n))
     rows = [[f["statement"], f"{f['holds']} / {f['of']}"] for f in summary["findings"].values()]
     title = "The paper's findings: on how many seeds they hold"
     note = "Seeds where a figure is undefined (no successful trials) are not counted.\n\n"
@@ -274,6 +327,7 @@ def run_sweep(
     workers: int | None = None,
     address: str | None = None,
     progress: bool = True,
+    after_seed: Callable[[Path, int], object] | None = None,
 ) -> dict:
     """Run (or resume) one study per population seed, then write the sweep's summary.
 
@@ -284,6 +338,9 @@ def run_sweep(
         n_participants, trials_per_cell, envs, trial_fn, options: the protocol of every
             seed (:func:`sasc.study.runner.study_config`).
         executor, workers, address, progress: as :func:`sasc.study.runner.run_study`.
+        after_seed: called as ``after_seed(run_dir, seed)`` after each seed's study (the
+            CLI's ``--with-il`` trains and evaluates pi_il there); the seed's
+            ``il/summary.json``, if any, joins the summary.
 
     Returns:
         The summary written to ``out_dir/sweep.json`` (also ``sweep.md``).
@@ -303,6 +360,7 @@ def run_sweep(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     per_seed = {}
+    il_per_seed: dict[int, dict] = {}
     config: dict = {}  # every seed's protocol (seeds is not empty: set in the loop)
     for i, s in enumerate(seeds):
         config = study_config(
@@ -324,8 +382,13 @@ def run_sweep(
             progress=progress,
         )
         per_seed[s] = seed_summary(load_trials(run.run_dir), envs)
+        if after_seed is not None:
+            after_seed(run.run_dir, s)
+        il = il_seed_summary(run.run_dir)
+        if il is not None:
+            il_per_seed[s] = il
     stored = load_config(seed_dir(out_dir, seeds[-1]))
-    summary = summarise(per_seed, envs)
+    summary = summarise(per_seed, envs, il_per_seed)
     summary["config"] = {k: v for k, v in config.items() if k != "seed"}
     summary["per_seed"] = {str(s): per_seed[s] for s in seeds}
     atomic_write_bytes(out_dir / "sweep.json", json.dumps(summary, indent=1).encode())
@@ -334,9 +397,11 @@ def run_sweep(
 
 
 __all__ = [
+    "IL_METRICS",
     "PAPER_ALPHA",
     "TRAINING_ALPHA",
     "findings",
+    "il_seed_summary",
     "render_markdown",
     "run_sweep",
     "seed_dir",
