@@ -70,3 +70,54 @@ def test_cli(tmp_path):
         "open__adversarial__alone",
         "open__adversarial__shared-sasc",
     ]
+
+
+def _cell(world, operator, column, n, crash, success, attribution=(0, 0, 0)):
+    return {
+        "cell": {"world": world, "operator": operator, "column": column},
+        "n": n,
+        "crash": crash / n,
+        "success": success / n,
+        "attribution": dict(zip(("missed", "autonomy_failed", "mixed"), attribution, strict=True)),
+    }
+
+
+def test_summary_groups_worlds_and_operators_and_aggregates_over_seeds(tmp_path):
+    from sasc.bench.summary import write_summary
+
+    runs = []
+    for seed, crashes in ((101, (4, 2)), (202, (6, 0))):
+        run = tmp_path / f"b{seed}"
+        run.mkdir()
+        cells = [
+            _cell("open", "noisy", ALONE, 10, crashes[0], 5),
+            _cell("moving", "pilot", ALONE, 10, 2, 8),
+            _cell("open", "noisy", "shared:sasc", 10, crashes[1], 9, (0, crashes[1], 0)),
+            _cell("box2d-gap", "adversarial", ALONE, 10, 10, 0),
+            {
+                "cell": {"world": "gym-lander", "operator": "pilot", "column": ALONE},
+                "unavailable": "no Box2D",
+            },  # fmt: skip
+        ]
+        (run / "results.json").write_text(json.dumps({"cells": cells, "settings": {"seed": seed}}))
+        runs.append(run)
+    md = write_summary(runs, tmp_path / "sum")
+    summary = json.loads((tmp_path / "sum" / "summary.json").read_text())
+    assert summary["seeds"] == [101, 202]
+    by = {(g["world_group"], g["operator_group"], g["column"]): g for g in summary["groups"]}
+    alone = by[("sasc envs", "non-adversarial", ALONE)]
+    assert alone["crashes"]["mean"] == pytest.approx(7.0)  # (4 + 2, 6 + 2) over the seeds
+    assert alone["crashes"]["sd"] == pytest.approx(1.4142, 1e-3)
+    assert alone["episodes"]["mean"] == 20
+    assert (
+        by[("sasc envs", "non-adversarial", "shared:sasc")]["attribution"]["autonomy_failed"] == 2
+    )
+    assert by[("Box2D obstacle worlds", "adversarial", ALONE)]["crashes"]["mean"] == 10
+    assert not any(g["world_group"].startswith("Gymnasium") for g in summary["groups"])
+    text = md.read_text()
+    assert (
+        "| sasc envs | non-adversarial | 7 ± 1 / 13 ± 0 of 20 | 1 ± 1 / 9 ± 0 of 10, m0/a2/x0 |"
+        in text
+    )
+    with pytest.raises(InvalidArgumentError, match="results.json"):
+        write_summary([tmp_path], tmp_path / "x")

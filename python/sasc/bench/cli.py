@@ -35,6 +35,13 @@ def _cmd_safety(args) -> int:
     return 0
 
 
+def _cmd_summary(args) -> int:
+    from sasc.bench.summary import write_summary  # noqa: PLC0415
+
+    print(f"summary: {write_summary(args.runs, args.out)}")
+    return 0
+
+
 def _positive_int(text: str) -> int:
     from sasc.cli import _positive_int as check  # noqa: PLC0415 - the CLI's one check
 
@@ -47,7 +54,7 @@ def register(subparsers) -> None:
     from sasc.cli import add_command_group  # noqa: PLC0415
 
     sub = add_command_group(
-        subparsers, "bench", "benchmarks (safety across worlds and operators)", "{safety}"
+        subparsers, "bench", "benchmarks (safety across worlds and operators)", "{safety,summary}"
     )
     p = sub.add_parser(
         "safety",
@@ -70,3 +77,12 @@ def register(subparsers) -> None:
     p.add_argument("--il-policy", default=None, help="a pi_il policy file: adds the pi_il row")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_safety)
+    summary = sub.add_parser(
+        "summary",
+        help="benchmark outputs of several seeds by world and operator group",
+        description="Crashes and successes per world group x operator group x column, "
+        "mean +- sd over the given `sasc bench safety` outputs (docs/benchmark.md).",
+    )
+    summary.add_argument("runs", nargs="+", metavar="DIR", help="sasc bench safety outputs")
+    summary.add_argument("--out", required=True, help="where summary.md and summary.json go")
+    summary.set_defaults(func=_cmd_summary)

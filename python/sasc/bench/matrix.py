@@ -192,6 +192,24 @@ FINISH_ONLY = frozenset({"population", "pi_il"})
 NEEDS_OPTION = {"pi_il": "il_policy"}
 
 
+#: How ``sasc bench summary`` groups worlds (each world in one group, table order).
+WORLD_GROUPS: dict[str, tuple[str, ...]] = {
+    "sasc envs": ("open", "moving", "passage"),
+    "random layouts": ("random-0", "random-1", "random-2"),
+    "Box2D obstacle worlds": ("box2d-open", "box2d-moving", "box2d-gap"),
+    "Gymnasium LunarLanderContinuous-v3": ("gym-lander",),
+    "pymunk twin of the sasc envs": ("pymunk-open", "pymunk-moving", "pymunk-passage"),
+}
+#: How ``sasc bench summary`` groups operators; "non-adversarial" is the targets' set.
+OPERATOR_GROUPS: dict[str, tuple[str, ...]] = {
+    "non-adversarial": ("population", "pilot", "noisy", "laggy", "bangbang", "random"),
+    "population": ("population",),
+    "adversarial": ("adversarial",),
+    "autonomy alone": ("autonomy",),
+    "pi_il": ("pi_il",),
+}
+
+
 def columns(configs: list[str] | tuple[str, ...]) -> list[str]:
     """The table's columns: alone, then ``shared:<config>`` per configuration."""
     return [ALONE, *(f"shared:{c}" for c in configs)]
@@ -203,8 +221,10 @@ __all__ = [
     "FINISH_ONLY",
     "NEEDS_OPTION",
     "OPERATORS",
+    "OPERATOR_GROUPS",
     "SHARED_ONLY",
     "WORLDS",
+    "WORLD_GROUPS",
     "World",
     "columns",
 ]
