@@ -39,7 +39,7 @@ def test_knobs_set_centres_of_ranges_and_clip_at_zero():
     assert k.set(base, 2.0).aim_sd_range == (1.5, 2.5)
     assert k.set(base, 0.2).aim_sd_range == (0.0, 0.7)
     assert k.get(k.set(base, 2.0)) == pytest.approx(2.0)
-    cfg = config_at([10.0] * len(KNOBS), base)  # far out of bounds: clipped to each high
+    cfg = config_at([100.0] * len(KNOBS), base)  # far out of bounds: clipped to each high
     assert [kn.get(cfg) for kn in KNOBS if kn.half_width is None] == [
         kn.high for kn in KNOBS if kn.half_width is None
     ]

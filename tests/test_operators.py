@@ -99,6 +99,24 @@ def test_population_is_seeded_heterogeneous_and_index_stable():
     assert len({round(p.overgain, 6) for p in a}) == 8
 
 
+def test_over_control_trait_is_lognormal_and_drawn_with_common_random_numbers():
+    # tight_gain - 1 is log-normal around its median; it is drawn last, so changing its
+    # distribution moves only it (the other traits keep their random numbers), and its
+    # standard-normal draw is fixed (common random numbers for the calibration).
+    from dataclasses import replace
+
+    cfg = PopulationConfig()
+    base = make_population(200, 3)
+    other = make_population(200, 3, replace(cfg, tight_gain_median=1.0))
+    excess = np.array([p.tight_gain - 1.0 for p in base])
+    assert excess.min() > 0.0
+    assert np.median(excess) == pytest.approx(cfg.tight_gain_median, rel=0.2)
+    assert np.std(np.log(excess)) == pytest.approx(cfg.tight_gain_logsd, rel=0.2)
+    for a, b in zip(base, other, strict=True):
+        assert replace(a, tight_gain=1.0) == replace(b, tight_gain=1.0)
+        assert (b.tight_gain - 1.0) * cfg.tight_gain_median == pytest.approx(a.tight_gain - 1.0)
+
+
 def test_population_config_round_trip_and_validation():
     cfg = PopulationConfig(overgain_median=1.1)
     assert PopulationConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
@@ -248,6 +266,37 @@ def test_naive_operator_hesitates_at_the_start_and_practice_shortens_it():
     assert abs(wanted_tilt(practised, 1.0)) > 0.2
     with pytest.raises(InvalidArgumentError):
         OperatorParams(hesitate_s=-1.0)
+
+
+def test_naive_over_control_in_a_gap_overshoots_and_fades_with_practice():
+    # tight_gain stiffens the whole height loop while threading the passage; with the
+    # pilot's delay it overshoots and oscillates there (vertical speed swings of several
+    # m/s instead of under 1), it crashes a calm pilot that passes without it, it does
+    # nothing in the open world, and practice removes it.
+    from sasc.operators.trial import fly_layout, trial_core
+
+    calm = {"motor_noise": 0.0, "bang_bang": 0.0, "lapse_rate": 0.0, "overgain": 1.0}
+    calm |= {"a_main_belief": 1.0, "b_side_belief": 1.0, "aim_sd": 0.0, "margin": 0.8}
+    calm |= {"cruise_height": 7.0, "practice_tau_s": 300.0}
+
+    def flight(env, gain, flight_time):
+        op = SimulatedOperator(OperatorParams(tight_gain=gain, **calm))
+        op.skill.flight_time = flight_time
+        outcome, traj = fly_layout(trial_core(env), op, 3, 60.0)
+        s = traj["states"]
+        in_gap = (s[:, 0] > 14.0) & (s[:, 0] < 26.0)  # the circles' x-span
+        return outcome, np.ptp(s[in_gap, 4]), s
+
+    calm_out, calm_swing, _ = flight("passage", 1.0, 0.0)
+    tight_out, tight_swing, _ = flight("passage", 6.0, 0.0)
+    assert calm_out == "success" and calm_swing < 1.5
+    assert tight_out == "crash_obstacle" and tight_swing > 3.0 * calm_swing
+    practised = [flight("passage", g, 1e5) for g in (1.0, 6.0)]  # exp(-333): none left
+    assert practised[0][0] == practised[1][0] == "success"
+    np.testing.assert_array_equal(practised[0][2], practised[1][2])
+    np.testing.assert_array_equal(flight("open", 1.0, 0.0)[2], flight("open", 6.0, 0.0)[2])
+    with pytest.raises(InvalidArgumentError):
+        OperatorParams(tight_gain=0.5)
 
 
 def test_operator_state_round_trip():

@@ -99,9 +99,10 @@ class Knob:
         return replace(cfg, **change)
 
 
-#: The fitted parameters: what makes naive people fail (lapses, aiming through a gap),
-#: how fast and how high they fly (cruise speed, height), how long they hesitate at the
-#: start and how they race to the line (dash).
+#: The fitted parameters: what makes naive people fail (lapses, aiming through a gap,
+#: over-controlling their height while threading it), how fast and how high they fly
+#: (cruise speed, height), how long they hesitate at the start and how they race to the
+#: line (dash).
 KNOBS: tuple[Knob, ...] = (
     Knob("lapse_median", 0.03, 0.4),
     Knob("aim_sd_range", 0.5, 3.0, 0.5),
@@ -110,6 +111,7 @@ KNOBS: tuple[Knob, ...] = (
     Knob("dash_tilt_range", 20.0, 80.0, 20.0),
     Knob("height_range", 2.0, 9.0, 2.5),
     Knob("hesitate_range", 0.0, 10.0, 2.0),
+    Knob("tight_gain_median", 0.0, 12.0),
 )
 
 

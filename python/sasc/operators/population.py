@@ -52,6 +52,9 @@ class PopulationConfig:
         dash_dist_range: Distance before the line at which it races flat out (m).
         dash_tilt_range: Tilt it accepts in that dash (deg).
         hesitate_range: Naive hold at the start of a trial before setting off (s).
+        tight_gain_median: Median of ``tight_gain - 1`` (naive over-control of height
+            while threading a gap).
+        tight_gain_logsd: Log-sd of ``tight_gain - 1``.
     """
 
     overgain_median: float = 0.1
@@ -78,6 +81,8 @@ class PopulationConfig:
     dash_dist_range: tuple[float, float] = (6.6977, 22.6977)
     dash_tilt_range: tuple[float, float] = (38.2892, 78.2892)
     hesitate_range: tuple[float, float] = (0.0, 3.0)
+    tight_gain_median: float = 5.0
+    tight_gain_logsd: float = 0.5
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -153,6 +158,7 @@ def make_participant(
         dash_dist=uni(c.dash_dist_range),
         dash_tilt_deg=min(90.0, uni(c.dash_tilt_range)),
         hesitate_s=uni(c.hesitate_range),
+        tight_gain=1.0 + logn(c.tight_gain_median, c.tight_gain_logsd),
     )
 
 

@@ -11,7 +11,8 @@ pilot looks at a *delayed* view of the lander (reaction delay) and runs a cascad
 
 then the flaws go on top: an extra naive over-gain on the attitude loop, motor noise,
 bang-bang stick use (inputs pushed to the extremes), lapses (no input, or a stuck
-input) and impatience (a high cruise speed and a wide tilt it will accept). Moving
+input), impatience (a high cruise speed and a wide tilt it will accept) and
+over-control of its height while threading a gap (it overshoots there). Moving
 obstacles are dodged by climbing over / ducking under them or waiting for them to
 pass. Flaws fade, and the internal model sharpens, with the operator's own airborne
 flight time (:mod:`sasc.operators.skill`).
@@ -88,6 +89,11 @@ class OperatorParams:
         dash_tilt_deg: Tilt it accepts during that dash (deg): a late, hard tilt.
         hesitate_s: Naive time (s) it holds position at the start of a trial before
             setting off (getting a feel for the lander); fades with practice.
+        tight_gain: Naive multiplier (>= 1) of both gains of its height loop where the
+            route threads a gap between static obstacles (from ``_TIGHT_LEAD_M`` before
+            the gap to its far end): a precision task makes people over-control, and
+            with their delay the stiffer loop overshoots and oscillates (a pilot-induced
+            oscillation); fades with practice.
     """
 
     participant: int = 0
@@ -117,6 +123,7 @@ class OperatorParams:
     dash_dist: float = 0.0
     dash_tilt_deg: float = 45.0
     hesitate_s: float = 0.0
+    tight_gain: float = 1.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -135,8 +142,10 @@ class OperatorParams:
                 raise InvalidArgumentError(f"OperatorParams.{name} must lie in [0, 1]")
         if self.tick_steps < 1:
             raise InvalidArgumentError("OperatorParams.tick_steps must be >= 1")
-        if self.overgain < 1.0 or self.motor_noise < 0 or self.lapse_rate < 0:
-            raise InvalidArgumentError("overgain must be >= 1, motor_noise/lapse_rate >= 0")
+        if self.overgain < 1.0 or self.tight_gain < 1.0:
+            raise InvalidArgumentError("overgain and tight_gain must be >= 1")
+        if self.motor_noise < 0 or self.lapse_rate < 0:
+            raise InvalidArgumentError("motor_noise and lapse_rate must be >= 0")
         if self.dash_dist < 0.0 or self.dash_tilt_deg > 90.0 or self.hesitate_s < 0.0:
             raise InvalidArgumentError(
                 "dash_dist and hesitate_s must be >= 0 and dash_tilt_deg <= 90"
@@ -162,6 +171,7 @@ _DODGE_HORIZON_S = 3.0
 _DASH_SPEED = 40.0  # m/s wanted in the dash to the line: "flat out", never reached
 _DASH_FLOOR_M = 2.0  # m above the ground below which the dive gives way to holding height
 _DASH_FLOOR_S = 0.5  # s of its descent rate added to that floor
+_TIGHT_LEAD_M = 4.0  # m before a gap at which the precision task (tight_gain) begins
 
 
 class SimulatedOperator:
@@ -217,6 +227,10 @@ class SimulatedOperator:
         # The dash starts only once every static obstacle is behind the lander.
         clear_x = max((o[0] + o[2] for o in static), default=-math.inf)
         self._dash_x = max(self._finish - p.dash_dist, clear_x) if p.dash_dist > 0 else math.inf
+        # Where it threads the gap(s): from _TIGHT_LEAD_M before the first static obstacle
+        # to past the last (the presets have one passage).
+        open_x = min((o[0] - o[2] for o in static), default=math.inf)
+        self._tight = (open_x - _TIGHT_LEAD_M, clear_x)
         x0 = float(episode_info.get("start_x", bounds[0] + 6.0))
         self._x0 = min(x0, self._finish - 1.0)
         self._static = static
@@ -362,11 +376,17 @@ class SimulatedOperator:
         if obstacles is not None and len(obstacles) > self._n_static:
             y_ref, vx_ref = self._dodge_moving(x, y, vx_ref, y_ref, obstacles, t)
 
-        vy_ref = _K_Y * (y_ref - y) + slope * vx
+        k_y, k_vy = _K_Y, _K_V
+        if self._tight[0] < x < self._tight[1]:
+            # Over-control threading a gap: the whole height loop stiffer (fades).
+            tg = 1.0 + (p.tight_gain - 1.0) * practice
+            k_y *= tg
+            k_vy *= tg
+        vy_ref = k_y * (y_ref - y) + slope * vx
         vy_ref = vy_ref if vy_ref > -_VY_MAX else -_VY_MAX
         vy_ref = vy_ref if vy_ref < _VY_MAX else _VY_MAX
         ax = _K_V * (vx_ref - vx)
-        ay = _K_V * (vy_ref - vy) + GRAVITY
+        ay = k_vy * (vy_ref - vy) + GRAVITY
         if ay < 0.5:
             ay = 0.5
         th_ref = math.atan2(-ax, ay)
