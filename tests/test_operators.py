@@ -308,14 +308,16 @@ def test_operator_state_round_trip():
 
 
 def test_calibrated_naive_population_matches_the_paper_user_only_block():
-    # Loose but falsifiable: a small seeded naive population (12 participants x 4
+    # Loose but falsifiable: a small seeded naive population (12 participants x 10
     # trials per env, Group A's counterbalanced block) must keep the paper's ordering
-    # and land near Table 2's "user-only first" rates; the tolerances are about 2.5
-    # participant-clustered standard errors of this sample size.
-    block = naive_user_block(n=12, seed=3, trials_per_env=4)
-    s, se = block_rates(block, 4)
+    # and land near Table 2's "user-only first" rates; the tolerances are about 2-3
+    # participant-clustered standard errors of this sample size. The passage's (7
+    # points) fails without the over-control trait (8.3% on this draw with
+    # tight_gain_median=0, 4.2% with the default).
+    block = naive_user_block(n=12, seed=3, trials_per_env=10)
+    s, se = block_rates(block, 10)
     assert s["open"] > s["moving"] > s["passage"], s
-    for env, tol in (("open", 0.2), ("moving", 0.2), ("passage", 0.15)):
+    for env, tol in (("open", 0.2), ("moving", 0.2), ("passage", 0.07)):
         assert abs(s[env] - TARGETS[env]) <= tol, (env, s, se)
     assert all(0.0 <= v < 0.2 for v in se.values()), se
 

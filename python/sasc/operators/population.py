@@ -59,11 +59,11 @@ class PopulationConfig:
 
     overgain_median: float = 0.1
     overgain_logsd: float = 0.5
-    lapse_median: float = 0.0944
+    lapse_median: float = 0.095013
     lapse_logsd: float = 0.5
     noise_median: float = 0.15
     noise_logsd: float = 0.4
-    speed_median: float = 2.174
+    speed_median: float = 1.807766
     speed_logsd: float = 0.3
     side_belief_median: float = 0.8
     side_belief_logsd: float = 0.25
@@ -71,17 +71,17 @@ class PopulationConfig:
     bang_bang_max: float = 0.4
     delay_range: tuple[float, float] = (0.15, 0.35)
     tilt_range: tuple[float, float] = (20.0, 40.0)
-    height_range: tuple[float, float] = (5.3439, 10.3439)
+    height_range: tuple[float, float] = (6.153942, 11.153942)
     margin_range: tuple[float, float] = (0.4, 1.2)
-    aim_sd_range: tuple[float, float] = (1.1396, 2.1396)
+    aim_sd_range: tuple[float, float] = (1.237941, 2.237941)
     prior_weight_range: tuple[float, float] = (30.0, 120.0)
     practice_tau_range: tuple[float, float] = (300.0, 900.0)
     anticipation_range: tuple[float, float] = (0.0, 0.6)
     sprint_range: tuple[float, float] = (0.0, 1.5)
-    dash_dist_range: tuple[float, float] = (6.6977, 22.6977)
-    dash_tilt_range: tuple[float, float] = (38.2892, 78.2892)
-    hesitate_range: tuple[float, float] = (0.0, 3.0)
-    tight_gain_median: float = 5.0
+    dash_dist_range: tuple[float, float] = (9.961108, 25.961108)
+    dash_tilt_range: tuple[float, float] = (42.270646, 82.270646)
+    hesitate_range: tuple[float, float] = (0.0, 3.127238)
+    tight_gain_median: float = 5.14101
     tight_gain_logsd: float = 0.5
 
     def __post_init__(self) -> None:
