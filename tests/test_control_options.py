@@ -21,7 +21,7 @@ from sasc.control import (
     SharedPolicy,
     default_model,
 )
-from sasc.control.options import Nominal, OnDisagree, Preset, markdown_table
+from sasc.control.options import Nominal, OnDisagree, OnUnsafe, Preset, markdown_table
 from sasc.control.vector import SharedControlVector
 from sasc.envs import LanderVectorEnv
 from sasc.errors import InvalidArgumentError
@@ -89,7 +89,11 @@ def test_docs_option_table_is_the_cores():
 
 def test_literal_values_are_the_ones_the_binding_accepts():
     assert list(typing.get_args(Preset)) == SafetyController.presets()
-    for name, values in (("nominal", Nominal), ("on_disagree", OnDisagree)):
+    for name, values in (
+        ("nominal", Nominal),
+        ("on_disagree", OnDisagree),
+        ("on_unsafe", OnUnsafe),
+    ):
         for v in typing.get_args(values):
             assert SafetyController(MODEL, **{name: v}).config[name] == v
         with pytest.raises(InvalidArgumentError, match=name):

@@ -142,3 +142,28 @@ def test_the_look_ahead_leaves_static_obstacles_to_recoverability():
     # a moving one at the same place is still looked ahead for
     moving = {**FREE, "obstacles": np.array([[24.0, 10.0, 1.0, -0.5, 0.0]])}
     assert new.decide(x, moving, [0.2, 0.0])["reason"] == "predicted_obstacle"
+
+
+def test_on_unsafe_and_recover_feasible_are_options_off_in_the_paper_preset():
+    m = default_model("open")
+    config = SafetyController(m).config
+    assert (config["on_unsafe"], config["recover_feasible"]) == ("certified", True)
+    assert SafetyController(m, preset="paper").config["on_unsafe"] == "autonomy"
+    with pytest.raises(InvalidArgumentError, match="on_unsafe"):
+        SafetyController(m, on_unsafe="sac")
+
+
+@pytest.mark.slow
+def test_the_certified_rescue_keeps_the_noisy_pilot_off_the_box2d_gap_circles(monkeypatch):
+    # Development seed 7 (benchmark cell box2d-gap / noisy): with SAC's own action as
+    # the rescue and fractional backup commands in the check, the lander sinks into
+    # the lower circle below the gap; with the defaults it does not.
+    from sasc.bench import safety
+
+    def crashes(config: dict) -> int:
+        monkeypatch.setitem(safety.CONFIGS, "sasc", config)
+        cell = safety.Cell("box2d-gap", "noisy", "shared:sasc", 12, 7)
+        return sum(e["outcome"].startswith("crash") for e in safety.run_cell(cell)["episodes"])
+
+    assert crashes({}) <= 1
+    assert crashes({"on_unsafe": "autonomy", "recover_feasible": False}) >= 3

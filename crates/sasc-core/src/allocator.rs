@@ -186,6 +186,13 @@ pub struct UnsafePredicate {
     /// Clearance (m) the predicted hull keeps from obstacles, ground and
     /// edges (covers the model's prediction error).
     pub recover_margin: f64,
+    /// Fly the backup on the commands the engines can produce (main off or
+    /// at least half thrust, side off or at least half), as the autonomy's
+    /// applied action is; false: its fractional commands (their average
+    /// effect, which a dead side engine does not deliver). With fractional
+    /// commands the check certified fine attitude corrections the lander
+    /// could not make, and fired too late near obstacles.
+    pub recover_feasible: bool,
 }
 
 impl Default for UnsafePredicate {
@@ -206,6 +213,7 @@ impl Default for UnsafePredicate {
             recover: Some(0.2),
             recover_horizon: 2.5,
             recover_margin: 0.25,
+            recover_feasible: true,
         }
     }
 }
@@ -458,8 +466,11 @@ impl UnsafePredicate {
     }
 
     /// The recoverability check ([`Self::recover`]): `u` (env action) held,
-    /// then `backup` (model input space) until `recover_horizon`.
-    pub fn check_recover<F: Fn(&State) -> Action>(
+    /// then `backup` (model input space) until `recover_horizon`. Unsafe:
+    /// the reason and the model step (from 1) of the first predicted
+    /// contact (the later, the more time a rescue leaves); None if the hull
+    /// stays clear or the lander lands.
+    pub fn recover_contact<F: Fn(&State) -> Action>(
         &self,
         x: &State,
         ctx: &SafetyContext,
@@ -467,7 +478,7 @@ impl UnsafePredicate {
         model: &KoopmanModel,
         ws: &mut Workspace,
         backup: F,
-    ) -> Option<Reason> {
+    ) -> Option<(Reason, usize)> {
         let hold = self.recover?;
         let dt = model.dt();
         let n_hold = (hold / dt).round() as usize;
@@ -482,7 +493,7 @@ impl UnsafePredicate {
             match self.contact(&xk, sc, k as f64 * dt, ctx) {
                 Contact::Clear => {}
                 Contact::Landed => return None,
-                Contact::Hit(r) => return Some(r),
+                Contact::Hit(r) => return Some((r, k)),
             }
         }
         None
@@ -525,16 +536,46 @@ impl OnDisagree {
     }
 }
 
+/// What the autonomy applies when the state is unsafe.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OnUnsafe {
+    /// SAC's action (the paper).
+    Autonomy,
+    /// A rescue the recoverability check certifies: SAC's action, the
+    /// backup's own command, or the backup's side command with full main
+    /// thrust, each held for `recover` s and followed by the backup, in that
+    /// order; the first one certified, else the one whose predicted first
+    /// contact comes latest. SAC improves its nominal by one action of at
+    /// most `max_duration`, which near the ground or in a narrow gap can
+    /// leave the lander on its way into the contact the check foresaw.
+    /// Needs `recover` (without it: SAC's action).
+    Certified,
+}
+
+impl OnUnsafe {
+    /// Name as serialised (`"autonomy"`, `"certified"`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            OnUnsafe::Autonomy => "autonomy",
+            OnUnsafe::Certified => "certified",
+        }
+    }
+}
+
 /// The Sa-MDA rule.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct Allocator {
     pub on_disagree: OnDisagree,
+    pub on_unsafe: OnUnsafe,
 }
 
 impl Default for Allocator {
     fn default() -> Self {
         Allocator {
             on_disagree: OnDisagree::Zero,
+            on_unsafe: OnUnsafe::Certified,
         }
     }
 }
@@ -618,6 +659,7 @@ mod tests {
         assert_eq!((u, m), ([-0.9, 0.1], Mode::Replaced));
         let p = Allocator {
             on_disagree: OnDisagree::Project,
+            ..Allocator::default()
         };
         let ua = [-0.9, 0.1];
         let (u, m, _) = p.allocate(None, &[0.5, 0.5], &ua);

@@ -505,6 +505,21 @@ impl Sac {
         self.stabilize(x)
     }
 
+    /// [`Self::feedback`] projected onto the commands the engines can
+    /// produce (engine-input models; action models: within the bounds), as
+    /// the applied action always is.
+    #[inline(always)]
+    pub fn feedback_feasible(&self, x: &State) -> Action {
+        self.saturate(&self.stabilize(x))
+    }
+
+    /// A model-input command as the env action that applies it (projected
+    /// onto the engines' feasible commands first).
+    #[inline]
+    pub fn action_of(&self, u: &Action) -> Action {
+        self.to_action(&self.saturate(u))
+    }
+
     /// The stabilising feedback at `x` (model input space, within the input
     /// bounds but not projected onto the engines' feasible set: the model is
     /// affine in the input, so a fractional command is its average effect).

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use crate::allocator::{Allocator, Mode, Reason, UnsafePredicate};
+use crate::allocator::{Allocator, Mode, OnUnsafe, Reason, UnsafePredicate};
 use crate::cost::SafetyCost;
 use crate::error::{ensure_finite, Result, SascError};
 use crate::koopman::{KoopmanModel, Workspace};
@@ -68,7 +68,10 @@ impl ControllerConfig {
                 ..SafetyCost::default()
             },
             predicate: UnsafePredicate::paper(PAPER_OBSTACLE_DISTANCE),
-            allocator: Allocator::default(),
+            allocator: Allocator {
+                on_unsafe: OnUnsafe::Autonomy,
+                ..Allocator::default()
+            },
         }
     }
 }
@@ -78,9 +81,10 @@ impl ControllerConfig {
 pub struct Decision {
     /// Applied action.
     pub u: Action,
-    /// The autonomy's action (SAC).
+    /// The autonomy's action: SAC's, or when the state is unsafe and
+    /// [`OnUnsafe::Certified`], the certified rescue.
     pub u_a: Action,
-    /// Who decided.
+    /// Who decided. When replaced, `u` = `u_a`.
     pub mode: Mode,
     /// Why.
     pub reason: Reason,
@@ -158,26 +162,69 @@ impl SharedController {
         let mut verdict = self
             .predicate
             .check(x, ctx, &u_h, self.sac.model(), &mut self.ws);
-        if verdict.is_none() && self.predicate.recover.is_some() {
+        let recover = self.predicate.recover.is_some();
+        if recover && self.sac.config().nominal != Nominal::Stabilize {
+            self.sac.prepare_feedback(x, ctx);
+        }
+        if verdict.is_none() && recover {
             // Certify what would be applied if the state were safe (u_h, or
             // the blocked action), with the stabilising feedback as backup.
-            if self.sac.config().nominal != Nominal::Stabilize {
-                self.sac.prepare_feedback(x, ctx);
-            }
             let (u_safe, _, _) = self.allocator.allocate(None, &u_h, &out.u_a);
-            let sac = &self.sac;
-            verdict =
-                self.predicate
-                    .check_recover(x, ctx, &u_safe, sac.model(), &mut self.ws, |xk| {
-                        sac.feedback(xk)
-                    });
+            verdict = self.recover_contact(x, ctx, &u_safe).map(|(r, _)| r);
         }
-        let (u, mode, reason) = self.allocator.allocate(verdict, &u_h, &out.u_a);
+        let u_a = match verdict {
+            Some(_) if recover && self.allocator.on_unsafe == OnUnsafe::Certified => {
+                self.rescue(x, ctx, &out.u_a)
+            }
+            _ => out.u_a,
+        };
+        let (u, mode, reason) = self.allocator.allocate(verdict, &u_h, &u_a);
         Ok(Decision {
             u,
-            u_a: out.u_a,
+            u_a,
             mode,
             reason,
         })
+    }
+
+    /// The recoverability check of env action `u` at `x`: held for
+    /// `recover` s, then the backup (the stabilising feedback of this
+    /// decision, on feasible engine commands if `recover_feasible`).
+    fn recover_contact(
+        &mut self,
+        x: &State,
+        ctx: &SafetyContext,
+        u: &Action,
+    ) -> Option<(Reason, usize)> {
+        let sac = &self.sac;
+        let p = &self.predicate;
+        if p.recover_feasible {
+            p.recover_contact(x, ctx, u, sac.model(), &mut self.ws, |xk| {
+                sac.feedback_feasible(xk)
+            })
+        } else {
+            p.recover_contact(x, ctx, u, sac.model(), &mut self.ws, |xk| sac.feedback(xk))
+        }
+    }
+
+    /// [`OnUnsafe::Certified`]: of SAC's action `u_sac`, the backup's own
+    /// command at `x` and the backup's side command with full main thrust,
+    /// the first the recoverability check certifies, else the one whose
+    /// predicted first contact comes latest (ties: the earlier candidate).
+    fn rescue(&mut self, x: &State, ctx: &SafetyContext, u_sac: &Action) -> Action {
+        let Some((_, k_sac)) = self.recover_contact(x, ctx, u_sac) else {
+            return *u_sac;
+        };
+        let fb = self.sac.feedback_feasible(x);
+        let candidates = [self.sac.action_of(&fb), self.sac.action_of(&[1.0, fb[1]])];
+        let mut best = (*u_sac, k_sac);
+        for u in candidates {
+            match self.recover_contact(x, ctx, &u) {
+                None => return u,
+                Some((_, k)) if k > best.1 => best = (u, k),
+                _ => {}
+            }
+        }
+        best.0
     }
 }

@@ -6,10 +6,23 @@ mod common_model;
 use common_model::{context, fitted, still};
 use sasc_core::allocator::{Allocator, Mode, OnDisagree, Reason, UnsafePredicate};
 use sasc_core::cost::SafetyCost;
+use sasc_core::koopman::KoopmanModel;
 use sasc_core::sac::SacConfig;
 use sasc_core::shared::SharedController;
 use sasc_core::SafetyContext;
 use std::sync::Arc;
+
+/// A controller on `model` with the default cost and SAC settings.
+fn controller(model: &Arc<KoopmanModel>, p: UnsafePredicate, a: Allocator) -> SharedController {
+    SharedController::new(
+        model.clone(),
+        SafetyCost::default(),
+        SacConfig::default(),
+        p,
+        a,
+    )
+    .unwrap()
+}
 
 fn ctx() -> SafetyContext {
     context(0.0, [0.0, 20.0, 0.0, 18.0], vec![still([14.0, 10.0], 1.0)])
@@ -18,7 +31,10 @@ fn ctx() -> SafetyContext {
 #[test]
 fn rule_over_a_grid_of_inputs() {
     for od in [OnDisagree::Zero, OnDisagree::Autonomy, OnDisagree::Project] {
-        let al = Allocator { on_disagree: od };
+        let al = Allocator {
+            on_disagree: od,
+            ..Allocator::default()
+        };
         for i in -4..=4 {
             for j in -4..=4 {
                 let uh = [i as f64 / 4.0, j as f64 / 4.0];
@@ -48,16 +64,7 @@ fn rule_over_a_grid_of_inputs() {
 #[test]
 fn predictive_predicate_hands_over_before_the_static_one() {
     let model = Arc::new(fitted());
-    let mk = |p: UnsafePredicate| {
-        SharedController::new(
-            model.clone(),
-            SafetyCost::default(),
-            SacConfig::default(),
-            p,
-            Allocator::default(),
-        )
-        .unwrap()
-    };
+    let mk = |p: UnsafePredicate| controller(&model, p, Allocator::default());
     let mut stat = mk(UnsafePredicate::paper(1.0));
     let mut pred = mk(UnsafePredicate {
         lookahead: 0.6,
@@ -111,14 +118,7 @@ fn recoverability_flags_a_dive_the_fixed_limits_miss() {
         recover: Some(0.2),
         ..UnsafePredicate::paper(1.0)
     };
-    let mut c = SharedController::new(
-        model,
-        SafetyCost::default(),
-        SacConfig::default(),
-        only,
-        Allocator::default(),
-    )
-    .unwrap();
+    let mut c = controller(&model, only, Allocator::default());
     let free = SafetyContext {
         legs_crash: false,
         obstacles: vec![],
@@ -136,4 +136,86 @@ fn recoverability_flags_a_dive_the_fixed_limits_miss() {
         c.decide(&hover, &free, [0.2, 0.0]).unwrap().mode,
         Mode::Replaced
     );
+}
+
+/// `on_unsafe = certified`: when the state is unsafe, the applied rescue is
+/// never predicted to meet the ground or an obstacle sooner than SAC's own
+/// action, and often later (falling fast towards the ground, SAC's single
+/// short action is often too little).
+#[test]
+fn certified_rescue_is_never_worse_than_sacs_action_and_often_certified() {
+    use sasc_core::allocator::OnUnsafe;
+    let model = Arc::new(fitted());
+    let mk = |on_unsafe: OnUnsafe| {
+        let a = Allocator {
+            on_unsafe,
+            ..Allocator::default()
+        };
+        controller(&model, UnsafePredicate::default(), a)
+    };
+    let (mut cert, mut sac) = (mk(OnUnsafe::Certified), mk(OnUnsafe::Autonomy));
+    let c = ctx();
+    let mut ws = KoopmanModel::workspace(&model);
+    let mut rng = common_model::Lcg(11);
+    let (mut replaced, mut rescued) = (0, 0);
+    for _ in 0..400 {
+        let x = rng.state(
+            [2.0, 2.0, -0.5, -4.0, -7.0, -1.0],
+            [12.0, 6.0, 0.5, 4.0, 0.0, 1.0],
+        );
+        let uh = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
+        let (dc, ds) = (
+            cert.decide(&x, &c, uh).unwrap(),
+            sac.decide(&x, &c, uh).unwrap(),
+        );
+        assert_eq!((dc.mode, dc.reason), (ds.mode, ds.reason));
+        if dc.mode != Mode::Replaced {
+            assert_eq!(dc.u, ds.u);
+            continue;
+        }
+        replaced += 1;
+        assert_eq!(dc.u, dc.u_a);
+        let s = cert.sac();
+        let p = cert.predicate();
+        let mut contact = |u: &[f64; 2]| {
+            p.recover_contact(&x, &c, u, &model, &mut ws, |xk| s.feedback_feasible(xk))
+                .map_or(usize::MAX, |(_, k)| k)
+        };
+        let (k_cert, k_sac) = (contact(&dc.u), contact(&ds.u));
+        assert!(
+            k_cert >= k_sac,
+            "{x:?}: rescue contact {k_cert} < SAC's {k_sac}"
+        );
+        if k_cert > k_sac {
+            rescued += 1;
+        }
+    }
+    assert!(replaced > 100, "{replaced}");
+    assert!(rescued >= 5, "{rescued} of {replaced}");
+}
+
+/// `recover_feasible`: the backup of the recoverability check flies commands
+/// the engines can produce (off or at least half thrust).
+#[test]
+fn the_feasible_backup_gives_only_producible_engine_commands() {
+    let model = Arc::new(fitted());
+    let mut c = controller(&model, UnsafePredicate::default(), Allocator::default());
+    let mut rng = common_model::Lcg(5);
+    let mut fractional = 0;
+    for _ in 0..200 {
+        let x = rng.state(
+            [2.0, 3.0, -0.4, -2.0, -2.0, -1.0],
+            [18.0, 15.0, 0.4, 2.0, 2.0, 1.0],
+        );
+        c.decide(&x, &ctx(), [0.0, 0.0]).unwrap();
+        let [main, side] = c.sac().feedback_feasible(&x);
+        assert!(main == 0.0 || (0.5..=1.0).contains(&main), "{main}");
+        assert!(side == 0.0 || (0.5..=1.0).contains(&side.abs()), "{side}");
+        let raw = c.sac().feedback(&x);
+        if raw[1] != 0.0 && raw[1].abs() < 0.5 {
+            fractional += 1;
+        }
+    }
+    // The raw feedback does ask for side thrust the engine cannot give.
+    assert!(fractional > 20, "{fractional}");
 }

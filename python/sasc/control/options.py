@@ -22,6 +22,8 @@ Preset = Literal["default", "paper"]
 Nominal = Literal["zero", "hover", "operator", "stabilize"]
 #: What Sa-MDA applies when the operator's command disagrees with the autonomy.
 OnDisagree = Literal["zero", "autonomy", "project"]
+#: What the autonomy applies when the state is unsafe.
+OnUnsafe = Literal["autonomy", "certified"]
 
 
 class ControllerOptions(TypedDict, total=False):
@@ -67,8 +69,10 @@ class ControllerOptions(TypedDict, total=False):
     recover: float | None
     recover_horizon: float
     recover_margin: float
+    recover_feasible: bool
     # allocator
     on_disagree: OnDisagree
+    on_unsafe: OnUnsafe
 
 
 class SharedControlOptions(ControllerOptions, total=False):
@@ -92,6 +96,7 @@ __all__ = [
     "ControllerOptions",
     "Nominal",
     "OnDisagree",
+    "OnUnsafe",
     "Preset",
     "SharedControlOptions",
     "markdown_table",
