@@ -110,13 +110,14 @@ def test_summary_groups_worlds_and_operators_and_aggregates_over_seeds(tmp_path)
     assert alone["crashes"]["sd"] == pytest.approx(1.4142, 1e-3)
     assert alone["episodes"]["mean"] == 20
     assert (
-        by[("sasc envs", "non-adversarial", "shared:sasc")]["attribution"]["autonomy_failed"] == 2
+        by[("sasc envs", "non-adversarial", "shared:sasc")]["attribution"]["autonomy_failed"]
+        == 1  # mean of 2 and 0
     )
     assert by[("Box2D obstacle worlds", "adversarial", ALONE)]["crashes"]["mean"] == 10
     assert not any(g["world_group"].startswith("Gymnasium") for g in summary["groups"])
     text = md.read_text()
     assert (
-        "| sasc envs | non-adversarial | 7 ± 1 / 13 ± 0 of 20 | 1 ± 1 / 9 ± 0 of 10, m0/a2/x0 |"
+        "| sasc envs | non-adversarial | 7 ± 1 / 13 ± 0 of 20 | 1 ± 1 / 9 ± 0 of 10, m0/a1/x0 |"
         in text
     )
     with pytest.raises(InvalidArgumentError, match="results.json"):

@@ -4,7 +4,7 @@ Each ``DIR`` is one ``sasc bench safety --seed S`` output (its ``results.json``)
 world group x operator group x column (``WORLD_GROUPS``, ``OPERATOR_GROUPS``) and per
 run, the cells' episodes are summed: crashes, successes, episodes, and under shared
 control the crash attribution; across runs every count is reported as mean +- sd (the
-attribution as the total over runs). Writes ``summary.json`` and ``summary.md``.
+attribution as its mean). Writes ``summary.json`` and ``summary.md``.
 """
 
 from __future__ import annotations
@@ -60,12 +60,19 @@ def group_counts(data: dict[str, Any]) -> dict[tuple[str, str, str], dict[str, A
 
 
 def summarise_runs(runs: Sequence[str | Path]) -> dict[str, Any]:
-    """Every group's counts as mean/sd over runs (a group missing from a run is skipped)."""
+    """Every group's counts as mean/sd over runs (a group missing from a run is skipped).
+
+    Groups come in table order: world group, operator group, then the columns in the
+    order the runs list them (alone, then each configuration).
+    """
     if not runs:
         raise InvalidArgumentError("runs: expected at least one benchmark directory")
     loaded = [_load(Path(r)) for r in runs]
     per_run = [group_counts(d) for d in loaded]
-    keys = sorted({k for p in per_run for k in p}, key=lambda k: (*_order(k[0], k[1]), k[2]))
+    columns = list(dict.fromkeys(c["cell"]["column"] for d in loaded for c in d["cells"]))
+    keys = sorted(
+        {k for p in per_run for k in p}, key=lambda k: (*_order(k[0], k[1]), columns.index(k[2]))
+    )
     groups = []
     for key in keys:
         present = [p[key] for p in per_run if key in p]
@@ -73,11 +80,11 @@ def summarise_runs(runs: Sequence[str | Path]) -> dict[str, Any]:
         entry["column"] = key[2]
         entry.update({m: mean_sd(g[m] for g in present) for m in COUNTS})
         entry["attribution"] = {
-            a: sum(g["attribution"].get(a, 0) for g in present) for a in ATTRIBUTIONS
+            a: mean_sd(g["attribution"].get(a, 0) for g in present)["mean"] for a in ATTRIBUTIONS
         }
         groups.append(entry)
     seeds = [d.get("settings", {}).get("seed") for d in loaded]
-    return {"runs": [str(r) for r in runs], "seeds": seeds, "groups": groups}
+    return {"runs": [str(r) for r in runs], "seeds": seeds, "columns": columns, "groups": groups}
 
 
 def _ms(cell: dict[str, Any]) -> str:
@@ -89,7 +96,7 @@ def _ms(cell: dict[str, Any]) -> str:
 
 def markdown(summary: dict[str, Any]) -> str:
     """Rows world group / operator group; per column crashes, successes of episodes."""
-    cols = sorted({g["column"] for g in summary["groups"]}, key=lambda c: (c != ALONE, c))
+    cols = summary["columns"]
     by = {(g["world_group"], g["operator_group"], g["column"]): g for g in summary["groups"]}
     rows = sorted(
         {(g["world_group"], g["operator_group"]) for g in summary["groups"]},
@@ -99,7 +106,7 @@ def markdown(summary: dict[str, Any]) -> str:
         f"Safety benchmark over seeds {' '.join(str(s) for s in summary['seeds'])}: per world "
         "group and operator group, crashes / successes (mean ± sd over seeds) of the "
         "episodes; shared columns add the crash attribution m(issed) / a(utonomy failed) / "
-        "x (mixed), summed over seeds.\n",
+        "x (mixed), mean over seeds.\n",
         "| worlds | operators | " + " | ".join(cols) + " |",
         "| --- | --- | " + " | ".join("---" for _ in cols) + " |",
     ]
@@ -113,7 +120,7 @@ def markdown(summary: dict[str, Any]) -> str:
             text = f"{_ms(g['crashes'])} / {_ms(g['successes'])} of {g['episodes']['mean']:.0f}"
             if col != ALONE:
                 a = g["attribution"]
-                text += f", m{a['missed']}/a{a['autonomy_failed']}/x{a['mixed']}"
+                text += f", m{a['missed']:.0f}/a{a['autonomy_failed']:.0f}/x{a['mixed']:.0f}"
             entries.append(text)
         lines.append(f"| {wg} | {og} | " + " | ".join(entries) + " |")
     return "\n".join(lines) + "\n"
