@@ -99,11 +99,11 @@ def main() -> None:
     args = ap.parse_args()
     rng = np.random.default_rng(0)
     acts = rng.uniform(-1, 1, (4096, 2)).astype(np.float32)
-    k = [0]
+    cursor = [0]  # index of the next action, shared by every timed loop
 
     def next_action():
-        k[0] = (k[0] + 1) % len(acts)
-        return acts[k[0]]
+        cursor[0] = (cursor[0] + 1) % len(acts)
+        return acts[cursor[0]]
 
     box_id = "LunarLanderContinuous-v3"
     if box_id in gym.registry:
@@ -123,8 +123,8 @@ def main() -> None:
         core.reset(seed[0])
 
     def core_step():
-        k[0] = (k[0] + 1) % len(a64)
-        return core.step(a64[k[0]])[2]
+        cursor[0] = (cursor[0] + 1) % len(a64)
+        return core.step(a64[cursor[0]])[2]
 
     batch_actions = {n: rng.uniform(-1, 1, (16, n, 2)) for n in BATCH_NS}
     vec_actions = rng.uniform(-1, 1, (16, args.vec_n, 2)).astype(np.float32)
