@@ -163,7 +163,13 @@ impl SharedController {
             .predicate
             .check(x, ctx, &u_h, self.sac.model(), &mut self.ws);
         let recover = self.predicate.recover.is_some();
-        if recover && self.sac.config().nominal != Nominal::Stabilize {
+        let certified = self.allocator.on_unsafe == OnUnsafe::Certified;
+        // The backup flies in the check (state still safe) and in the rescue;
+        // prepare it only when one of them will run.
+        if recover
+            && (verdict.is_none() || certified)
+            && self.sac.config().nominal != Nominal::Stabilize
+        {
             self.sac.prepare_feedback(x, ctx);
         }
         if verdict.is_none() && recover {
@@ -173,9 +179,7 @@ impl SharedController {
             verdict = self.recover_contact(x, ctx, &u_safe).map(|(r, _)| r);
         }
         let u_a = match verdict {
-            Some(_) if recover && self.allocator.on_unsafe == OnUnsafe::Certified => {
-                self.rescue(x, ctx, &out.u_a)
-            }
+            Some(_) if recover && certified => self.rescue(x, ctx, &out.u_a),
             _ => out.u_a,
         };
         let (u, mode, reason) = self.allocator.allocate(verdict, &u_h, &u_a);

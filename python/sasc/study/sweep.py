@@ -82,8 +82,8 @@ def il_seed_summary(run_dir: str | os.PathLike) -> dict | None:
         return None
     per_env = read_json(path, "imitation summary").get("per_env", {})
     return {
-        env: {pol: {m: cell[m] for m in IL_METRICS} for pol, cell in sorted(pols.items())}
-        for env, pols in sorted(per_env.items())
+        env: {pol: {m: cell[m] for m in IL_METRICS} for pol, cell in pols.items()}
+        for env, pols in per_env.items()  # the evaluation's order: the study's envs
     }
 
 
