@@ -4,11 +4,13 @@
 //! the batch seed and its index), and envs never share state, so results are
 //! bit-identical whatever the thread count.
 //!
-//! Threads: a rayon pool per batch (started on the first parallel step,
-//! restarted when the thread count changes). The envs are cut into a few
-//! chunks per thread that rayon's work stealing hands out, so a worker the OS
-//! delays (a shared machine) does not hold the call up: the others steal its
-//! chunks.
+//! Threads: a [`crate::pool::Pool`] per batch (started on the first parallel
+//! step, restarted when the thread count changes); the calling thread works
+//! too. Each thread owns a fixed, contiguous share of the envs, so an env's
+//! rapier world stays in the cache of the core that stepped it last; a
+//! thread that finishes its share early takes the rest of another's in small
+//! chunks, so a thread the OS delays (a shared machine) does not hold the
+//! call up for long.
 //!
 //! Speed: each env owns a rapier world, so a batch step walks N worlds that
 //! are cold in cache, where a single env's stays hot; that, not rapier's
@@ -17,21 +19,23 @@
 //! than per world. Figures and the command that measures them:
 //! docs/ecosystem.md, "Speed".
 
-use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 
 use crate::env::{EnvConfig, LanderEnv};
 use crate::error::{Result, SascError};
 use crate::layout::Layout;
 use crate::limits::{ensure_count, MAX_BATCH_ENVS};
+use crate::pool::Pool;
 use crate::rng::{derive_seed, Rng};
 use crate::scene::{State, STATE_DIM};
 
 /// Minimum envs per thread worth waking a worker: a wake-up costs about as
 /// much as a couple of env steps (docs/ecosystem.md, "Speed").
 const MIN_PER_THREAD: usize = 16;
-/// Chunks per thread: enough to rebalance when a worker is delayed, few
-/// enough that each thread walks long runs of neighbouring envs.
-const CHUNKS_PER_THREAD: usize = 4;
+/// Chunks per thread's share: the unit a thread that finished early takes
+/// from another's share.
+const CHUNKS_PER_THREAD: usize = 8;
 
 /// Output buffers of one batched step, each of length N (x6 for states).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -103,7 +107,7 @@ pub struct BatchEnv {
     max_steps: u64,
     autoreset: Autoreset,
     /// Worker threads, started on the first parallel step.
-    pool: Option<rayon::ThreadPool>,
+    pool: Option<Pool>,
 }
 
 impl BatchEnv {
@@ -273,41 +277,81 @@ impl BatchEnv {
                 autoreset,
             );
         }
-        if self
-            .pool
-            .as_ref()
-            .is_none_or(|p| p.current_num_threads() != threads)
-        {
+        if self.pool.as_ref().is_none_or(|p| p.threads() != threads) {
             self.pool = None; // joins the old workers first
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .thread_name(|i| format!("sasc-batch-{i}"))
-                .build()
-                .map_err(|e| {
-                    SascError::State(format!("cannot start {threads} batch threads: {e}"))
-                })?;
+            let pool = Pool::new(threads).map_err(|e| {
+                SascError::State(format!("cannot start {threads} batch threads: {e}"))
+            })?;
             self.pool = Some(pool);
         }
-        let chunk = n
-            .div_ceil(threads * CHUNKS_PER_THREAD)
-            .max(MIN_PER_THREAD / 2);
+        // Thread t's share is chunks [t * per, (t + 1) * per): the same envs
+        // every call.
+        let per = CHUNKS_PER_THREAD;
+        let chunk = n.div_ceil(threads * per);
         let o = out;
-        let work = (
-            self.slots.par_chunks_mut(chunk),
-            actions.par_chunks(2 * chunk),
-            o.states.par_chunks_mut(STATE_DIM * chunk),
-            o.rewards.par_chunks_mut(chunk),
-            o.outcomes.par_chunks_mut(chunk),
-            o.truncated.par_chunks_mut(chunk),
-            o.terminal_states.par_chunks_mut(STATE_DIM * chunk),
-        );
-        self.pool.as_ref().expect("pool started").install(|| {
-            work.into_par_iter()
-                .try_for_each(|(sl, a, st, rw, oc, tr, ts)| {
-                    step_range(sl, a, st, rw, oc, tr, ts, max_steps, autoreset)
-                })
-        })
+        let chunks: Vec<Mutex<Option<Chunk<'_>>>> = self
+            .slots
+            .chunks_mut(chunk)
+            .zip(actions.chunks(2 * chunk))
+            .zip(o.states.chunks_mut(STATE_DIM * chunk))
+            .zip(o.rewards.chunks_mut(chunk))
+            .zip(o.outcomes.chunks_mut(chunk))
+            .zip(o.truncated.chunks_mut(chunk))
+            .zip(o.terminal_states.chunks_mut(STATE_DIM * chunk))
+            .map(|((((((slots, acts), st), rw), oc), tr), ts)| {
+                Mutex::new(Some(Chunk {
+                    slots,
+                    acts,
+                    st,
+                    rw,
+                    oc,
+                    tr,
+                    ts,
+                }))
+            })
+            .collect();
+        let cursors: Vec<AtomicUsize> = (0..threads).map(|_| AtomicUsize::new(0)).collect();
+        let first_error = Mutex::new(None);
+        let work = |me: usize| {
+            // Own share first, then what is left of the others'.
+            for owner in (0..threads).map(|k| (me + k) % threads) {
+                loop {
+                    let k = cursors[owner].fetch_add(1, Ordering::Relaxed);
+                    if k >= per {
+                        break;
+                    }
+                    let taken = chunks
+                        .get(owner * per + k)
+                        .and_then(|c| c.lock().unwrap_or_else(|e| e.into_inner()).take());
+                    let Some(c) = taken else { continue };
+                    if let Err(e) = step_range(
+                        c.slots, c.acts, c.st, c.rw, c.oc, c.tr, c.ts, max_steps, autoreset,
+                    ) {
+                        first_error
+                            .lock()
+                            .unwrap_or_else(|e| e.into_inner())
+                            .get_or_insert(e);
+                    }
+                }
+            }
+        };
+        self.pool.as_ref().expect("pool started").run(&work);
+        match first_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
     }
+}
+
+/// One chunk of neighbouring envs with their actions and output rows.
+struct Chunk<'a> {
+    slots: &'a mut [Slot],
+    acts: &'a [f64],
+    st: &'a mut [f64],
+    rw: &'a mut [f64],
+    oc: &'a mut [u8],
+    tr: &'a mut [bool],
+    ts: &'a mut [f64],
 }
 
 /// Steps `slots` (with their actions and output rows), auto-resetting

@@ -20,6 +20,7 @@ pub mod layout;
 pub mod limits;
 pub mod mlp;
 pub mod options;
+pub mod pool;
 pub mod rng;
 pub mod rollout;
 pub mod sac;
