@@ -361,7 +361,7 @@ impl BatchLander {
         self.n
     }
 
-    /// Worker threads (results do not depend on it).
+    /// Threads per step, at most the available cores (results do not depend on it).
     fn set_threads(&mut self, threads: usize) {
         self.batch.set_threads(threads);
     }
