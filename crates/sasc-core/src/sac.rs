@@ -96,6 +96,15 @@ const DODGE_MIN_SPEED: f64 = 0.5;
 const DODGE_GROUND: f64 = 4.0;
 /// Nor up closer than this to the top edge (m).
 const DODGE_TOP: f64 = 2.0;
+/// Where the side away from an obstacle's path is barred (ground, top edge),
+/// the dodge crosses to the far side only if a crossing from rest (at
+/// DODGE_ACCEL m/s^2 up to DODGE_VMAX) ends DODGE_CROSS_MARGIN s before the
+/// obstacle's closest approach; otherwise the lander keeps its side. Sent
+/// across regardless, a lander below a crossing circle near the ground
+/// climbed into it (dev seed 7, `box2d-moving`: 2 of 20 pilot trials crashed
+/// under shared control, none alone; docs/control.md).
+const DODGE_ACCEL: f64 = 5.0;
+const DODGE_CROSS_MARGIN: f64 = 0.5;
 
 /// max(cos theta, 0.5) of the stabilising feedback's tilt compensation, by
 /// its 4th-order Taylor polynomial (within 0.4% where cos > 0.5): a libm cos
@@ -108,6 +117,17 @@ fn tilt_factor(theta: f64) -> f64 {
     }
     let t2 = theta * theta;
     (1.0 - 0.5 * t2 + t2 * t2 / 24.0).max(0.5)
+}
+
+/// Time (s) to move `d` m from rest at DODGE_ACCEL, capped at DODGE_VMAX.
+fn crossing_time(d: f64) -> f64 {
+    let t_acc = DODGE_VMAX / DODGE_ACCEL;
+    let d_acc = 0.5 * DODGE_VMAX * t_acc;
+    if d <= d_acc {
+        (2.0 * d / DODGE_ACCEL).sqrt()
+    } else {
+        t_acc + (d - d_acc) / DODGE_VMAX
+    }
 }
 
 /// Wanted velocity (vx, vy) that takes the lander at `x` out of the path of
@@ -138,17 +158,29 @@ pub fn dodge_velocity(x: &State, ctx: &SafetyContext) -> [f64; 2] {
             off = -off;
         }
         // Not down towards the ground, nor up into the top edge: take the
-        // other side of the path then (a longer shift).
+        // other side of the path then (a longer shift), if there is time.
         let end_y = |n: &[f64; 2], off: f64| x[1] + n[1] * (need - off);
         let too_low =
             |n: &[f64; 2], off: f64| n[1] < -0.3 && end_y(n, off) - ctx.ground_y < DODGE_GROUND;
         let too_high =
             |n: &[f64; 2], off: f64| n[1] > 0.3 && ctx.bounds[3] - end_y(n, off) < DODGE_TOP;
+        let mut shift = need - off;
         if too_low(&n, off) || too_high(&n, off) {
-            n = [-n[0], -n[1]];
-            off = -off;
+            // The far side means crossing the path (see DODGE_ACCEL); kept
+            // side: only as far as the limit allows.
+            if off > DODGE_BODY && crossing_time(need + off) + DODGE_CROSS_MARGIN > tca {
+                let room = if n[1] < 0.0 {
+                    (x[1] - ctx.ground_y - DODGE_GROUND) / -n[1]
+                } else {
+                    (ctx.bounds[3] - x[1] - DODGE_TOP) / n[1]
+                };
+                shift = shift.min(room.max(0.0));
+            } else {
+                n = [-n[0], -n[1]];
+                off = -off;
+                shift = need - off;
+            }
         }
-        let shift = need - off;
         let v = (shift / (tca - 0.3).max(0.3)).min(DODGE_VMAX);
         if best.is_none_or(|(t, _)| tca < t) {
             best = Some((tca, [n[0] * v, n[1] * v]));
@@ -788,6 +820,35 @@ impl Sac {
 mod tests {
     use super::*;
     use crate::scene::Circle;
+
+    fn crossing(center: [f64; 2], ground_y: f64) -> SafetyContext {
+        SafetyContext {
+            legs_crash: false,
+            ground_y,
+            bounds: [0.0, 40.0, 0.0, 20.0],
+            obstacles: vec![Circle {
+                center,
+                radius: 1.0,
+                velocity: [-3.4, 0.0],
+            }],
+        }
+    }
+
+    #[test]
+    fn dodge_keeps_its_side_below_a_circle_when_crossing_its_path_takes_too_long() {
+        // 2.4 m below the path of a circle 2.1 s away, the ground too near to
+        // dodge lower: climbing over it (5 m in ~2 s) would meet it on the way.
+        let x = [7.36, 6.64, 0.0, 0.0, 0.0, 0.0];
+        let v = dodge_velocity(&x, &crossing([14.5, 9.0], 3.33));
+        assert!(v[1] <= 0.0, "no climb into the path: {v:?}");
+        // With the ground far below, the same lander steps further down.
+        let v = dodge_velocity(&x, &crossing([14.5, 9.0], 0.0));
+        assert!(v[1] < 0.0, "{v:?}");
+        // Nearly on the path, barred below: over the top, as before.
+        let x = [7.36, 8.8, 0.0, 0.0, 0.0, 0.0];
+        let v = dodge_velocity(&x, &crossing([14.5, 9.0], 6.0));
+        assert!(v[1] > 0.0, "{v:?}");
+    }
 
     /// The AVX2 build of a decision equals the baseline build bit for bit.
     #[test]
