@@ -78,11 +78,12 @@ def bench_latency(n: int = 20_000) -> None:
         ),
     ]:
         c = SafetyController(model)
-        c.decide_batch(xs[:500], ctx, uh[:500])  # warm up
+        c.decide_batch(xs[:500], ctx, uh[:500], threads=1)  # warm up
         per = []
         for k in range(0, n, 1000):  # batches of 1000 -> per-decision time per batch
             t = time.perf_counter()
-            c.decide_batch(xs[k : k + 1000], ctx, uh[k : k + 1000])
+            # One thread: a decision's latency, not the batch's throughput.
+            c.decide_batch(xs[k : k + 1000], ctx, uh[k : k + 1000], threads=1)
             per.append((time.perf_counter() - t) / 1000)
         py = []
         for i in range(2000):

@@ -177,6 +177,13 @@ def test_decide_batch_matches_decide():
         d = c.decide(xs[i], CTX, uh[i])
         np.testing.assert_array_equal(d["u"], out["u"][i])
         assert codes[d["mode"]] == out["mode"][i] and d["reason"] == out["reason"][i]
+    # Spread over threads or on one, the same decisions.
+    one = c.decide_batch(xs, CTX, uh, threads=1)
+    for k in ("u", "u_a", "mode"):
+        np.testing.assert_array_equal(one[k], out[k])
+    assert one["reason"] == out["reason"]
+    with pytest.raises(InvalidArgumentError, match="threads"):
+        c.decide_batch(xs, CTX, uh, threads=0)
 
 
 def _hull_clearance(x, centre, radius):

@@ -200,7 +200,11 @@ class SafetyController:
     ) -> dict[str, Any]: ...
     def autonomy(self, state: ArrayLike, context: dict[str, Any]) -> _F64: ...
     def decide_batch(
-        self, states: ArrayLike, contexts: dict[str, Any] | list[dict[str, Any]], u_h: ArrayLike
+        self,
+        states: ArrayLike,
+        contexts: dict[str, Any] | list[dict[str, Any]],
+        u_h: ArrayLike,
+        threads: int | None = None,
     ) -> dict[str, Any]: ...
 
 # --- il room ---

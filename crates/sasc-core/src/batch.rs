@@ -4,9 +4,9 @@
 //! the batch seed and its index), and envs never share state, so results are
 //! bit-identical whatever the thread count.
 //!
-//! Threads: a [`crate::pool::Pool`] per batch (started on the first parallel
-//! step, restarted when the thread count changes); the calling thread works
-//! too. Each thread owns a fixed, contiguous share of the envs, so an env's
+//! Threads: the process's [`crate::pool::Pool`] (`pool::with_shared`,
+//! shared with batched decisions; a batch stepped while another thread
+//! holds it steps on the caller alone); the calling thread works too. Each thread owns a fixed, contiguous share of the envs, so an env's
 //! rapier world stays in the cache of the core that stepped it last; a
 //! thread that finishes its share early takes the rest of another's in small
 //! chunks, so a thread the OS delays (a shared machine) does not hold the
@@ -26,7 +26,7 @@ use crate::env::{EnvConfig, LanderEnv};
 use crate::error::{Result, SascError};
 use crate::layout::Layout;
 use crate::limits::{ensure_count, MAX_BATCH_ENVS};
-use crate::pool::Pool;
+use crate::pool::{with_shared, Pool};
 use crate::rng::{derive_seed, Rng};
 use crate::scene::{State, STATE_DIM};
 
@@ -110,8 +110,6 @@ pub struct BatchEnv {
     cores: usize,
     max_steps: u64,
     autoreset: Autoreset,
-    /// Worker threads, started on the first parallel step.
-    pool: Option<Pool>,
 }
 
 impl BatchEnv {
@@ -149,7 +147,6 @@ impl BatchEnv {
             cores,
             max_steps,
             autoreset: Autoreset::default(),
-            pool: None,
         })
     }
 
@@ -270,82 +267,91 @@ impl BatchEnv {
         }
         let (max_steps, autoreset) = (self.max_steps, self.autoreset);
         let threads = self.threads.min(self.cores).min(n / MIN_PER_THREAD).max(1);
-        if threads == 1 {
-            return step_range(
-                &mut self.slots,
-                actions,
-                &mut out.states,
-                &mut out.rewards,
-                &mut out.outcomes,
-                &mut out.truncated,
-                &mut out.terminal_states,
-                max_steps,
-                autoreset,
-            );
-        }
-        if self.pool.as_ref().is_none_or(|p| p.threads() != threads) {
-            self.pool = None; // joins the old workers first
-            let pool = Pool::new(threads).map_err(|e| {
-                SascError::State(format!("cannot start {threads} batch threads: {e}"))
-            })?;
-            self.pool = Some(pool);
-        }
-        // Thread t's share is chunks [t * per, (t + 1) * per): the same envs
-        // every call.
-        let per = CHUNKS_PER_THREAD;
-        let chunk = n.div_ceil(threads * per);
-        let o = out;
-        let chunks: Vec<Mutex<Option<Chunk<'_>>>> = self
-            .slots
-            .chunks_mut(chunk)
-            .zip(actions.chunks(2 * chunk))
-            .zip(o.states.chunks_mut(STATE_DIM * chunk))
-            .zip(o.rewards.chunks_mut(chunk))
-            .zip(o.outcomes.chunks_mut(chunk))
-            .zip(o.truncated.chunks_mut(chunk))
-            .zip(o.terminal_states.chunks_mut(STATE_DIM * chunk))
-            .map(|((((((slots, acts), st), rw), oc), tr), ts)| {
-                Mutex::new(Some(Chunk {
+        let slots = &mut self.slots;
+        with_shared(threads, |pool| {
+            let Some(pool) = pool else {
+                return step_range(
                     slots,
-                    acts,
-                    st,
-                    rw,
-                    oc,
-                    tr,
-                    ts,
-                }))
-            })
-            .collect();
-        let cursors: Vec<AtomicUsize> = (0..threads).map(|_| AtomicUsize::new(0)).collect();
-        let first_error = Mutex::new(None);
-        let work = |me: usize| {
-            // Own share first, then what is left of the others'.
-            for owner in (0..threads).map(|k| (me + k) % threads) {
-                loop {
-                    let k = cursors[owner].fetch_add(1, Ordering::Relaxed);
-                    if k >= per {
-                        break;
-                    }
-                    let taken = chunks
-                        .get(owner * per + k)
-                        .and_then(|c| c.lock().unwrap_or_else(|e| e.into_inner()).take());
-                    let Some(c) = taken else { continue };
-                    if let Err(e) = step_range(
-                        c.slots, c.acts, c.st, c.rw, c.oc, c.tr, c.ts, max_steps, autoreset,
-                    ) {
-                        first_error
-                            .lock()
-                            .unwrap_or_else(|e| e.into_inner())
-                            .get_or_insert(e);
-                    }
+                    actions,
+                    &mut out.states,
+                    &mut out.rewards,
+                    &mut out.outcomes,
+                    &mut out.truncated,
+                    &mut out.terminal_states,
+                    max_steps,
+                    autoreset,
+                );
+            };
+            step_parallel(pool, slots, actions, out, max_steps, autoreset)
+        })
+    }
+}
+
+/// [`BatchEnv::step`] on `pool`'s threads.
+fn step_parallel(
+    pool: &Pool,
+    slots: &mut [Slot],
+    actions: &[f64],
+    out: &mut BatchStep,
+    max_steps: u64,
+    autoreset: Autoreset,
+) -> Result<()> {
+    let n = slots.len();
+    let threads = pool.threads();
+    // Thread t's share is chunks [t * per, (t + 1) * per): the same envs
+    // every call.
+    let per = CHUNKS_PER_THREAD;
+    let chunk = n.div_ceil(threads * per);
+    let o = out;
+    let chunks: Vec<Mutex<Option<Chunk<'_>>>> = slots
+        .chunks_mut(chunk)
+        .zip(actions.chunks(2 * chunk))
+        .zip(o.states.chunks_mut(STATE_DIM * chunk))
+        .zip(o.rewards.chunks_mut(chunk))
+        .zip(o.outcomes.chunks_mut(chunk))
+        .zip(o.truncated.chunks_mut(chunk))
+        .zip(o.terminal_states.chunks_mut(STATE_DIM * chunk))
+        .map(|((((((slots, acts), st), rw), oc), tr), ts)| {
+            Mutex::new(Some(Chunk {
+                slots,
+                acts,
+                st,
+                rw,
+                oc,
+                tr,
+                ts,
+            }))
+        })
+        .collect();
+    let cursors: Vec<AtomicUsize> = (0..threads).map(|_| AtomicUsize::new(0)).collect();
+    let first_error = Mutex::new(None);
+    let work = |me: usize| {
+        // Own share first, then what is left of the others'.
+        for owner in (0..threads).map(|k| (me + k) % threads) {
+            loop {
+                let k = cursors[owner].fetch_add(1, Ordering::Relaxed);
+                if k >= per {
+                    break;
+                }
+                let taken = chunks
+                    .get(owner * per + k)
+                    .and_then(|c| c.lock().unwrap_or_else(|e| e.into_inner()).take());
+                let Some(c) = taken else { continue };
+                if let Err(e) = step_range(
+                    c.slots, c.acts, c.st, c.rw, c.oc, c.tr, c.ts, max_steps, autoreset,
+                ) {
+                    first_error
+                        .lock()
+                        .unwrap_or_else(|e| e.into_inner())
+                        .get_or_insert(e);
                 }
             }
-        };
-        self.pool.as_ref().expect("pool started").run(&work);
-        match first_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
-            Some(e) => Err(e),
-            None => Ok(()),
         }
+    };
+    pool.run(&work);
+    match first_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
+        Some(e) => Err(e),
+        None => Ok(()),
     }
 }
 

@@ -177,6 +177,55 @@ impl Drop for Pool {
     }
 }
 
+/// The process's pool, shared by every batch and batched decision, so that
+/// two pools' idle workers never spin against each other on the same cores.
+static SHARED: Mutex<Option<Pool>> = Mutex::new(None);
+
+/// Runs `f` with the process's pool of `threads` participants (started or
+/// restarted on demand), or with None when `threads` is 1, the pool cannot
+/// start, or another thread is using it (the caller then works alone:
+/// results never depend on the thread count).
+pub fn with_shared<R>(threads: usize, f: impl FnOnce(Option<&Pool>) -> R) -> R {
+    if threads <= 1 {
+        return f(None);
+    }
+    let Ok(mut guard) = SHARED.try_lock() else {
+        return f(None);
+    };
+    if guard.as_ref().is_none_or(|p| p.threads() != threads) {
+        *guard = None; // joins the old workers first
+        *guard = Pool::new(threads).ok();
+    }
+    f(guard.as_ref())
+}
+
+/// Calls `work(p, i)` for every `i` in `0..n`, spread over the process's
+/// pool of up to `threads` participants `p` in contiguous shares (each
+/// participant takes what is left of another's share once its own is done;
+/// `p` is 0 when the caller works alone). The result must not depend on `p`.
+pub fn for_each_index(n: usize, threads: usize, work: &(dyn Fn(usize, usize) + Sync)) {
+    with_shared(threads.min(n).max(1), |pool| match pool {
+        None => (0..n).for_each(|i| work(0, i)),
+        Some(pool) => {
+            let t = pool.threads();
+            let per = n.div_ceil(t);
+            let cursors: Vec<AtomicUsize> = (0..t).map(|k| AtomicUsize::new(k * per)).collect();
+            pool.run(&|me| {
+                for owner in (0..t).map(|k| (me + k) % t) {
+                    let end = ((owner + 1) * per).min(n);
+                    loop {
+                        let i = cursors[owner].fetch_add(1, Ordering::Relaxed);
+                        if i >= end {
+                            break;
+                        }
+                        work(me, i);
+                    }
+                }
+            });
+        }
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -197,6 +246,18 @@ mod tests {
                 hits[i].fetch_add(1, Ordering::Relaxed);
             });
             assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 501));
+        }
+    }
+
+    #[test]
+    fn for_each_index_visits_every_index_once() {
+        for (n, threads) in [(0, 2), (1, 2), (7, 2), (100, 2), (100, 1), (33, 3)] {
+            let hits: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
+            for_each_index(n, threads, &|p, i| {
+                assert!(p < threads.max(1));
+                hits[i].fetch_add(1, Ordering::Relaxed);
+            });
+            assert!(hits.iter().all(|h| h.load(Ordering::Relaxed) == 1), "n {n}");
         }
     }
 

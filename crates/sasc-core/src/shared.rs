@@ -1,7 +1,9 @@
 //! Safety-aware shared control: the learned model, the safety cost, SAC and
 //! the Sa-MDA allocator behind one `decide` call (allocation-free).
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
+
+use crate::pool;
 
 use crate::allocator::{Allocator, Mode, OnUnsafe, Reason, UnsafePredicate};
 use crate::cost::SafetyCost;
@@ -75,6 +77,10 @@ impl ControllerConfig {
         }
     }
 }
+
+/// Rows per thread below which a batch of decisions stays on one thread
+/// (a decision takes ~15 us; waking a second thread is not worth fewer).
+const MIN_ROWS_PER_THREAD: usize = 8;
 
 /// One shared-control decision.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -189,6 +195,61 @@ impl SharedController {
             mode,
             reason,
         })
+    }
+
+    /// [`Self::decide`] for `n` independent rows (`states` n x 6, `u_h`
+    /// n x 2, `ctxs` one for all rows or one per row) on up to `threads`
+    /// threads of the process's pool (`pool::with_shared`), each with its own
+    /// copy of this controller. A decision depends only on its row, so the
+    /// result equals deciding the rows one by one, whatever `threads`.
+    pub fn decide_many(
+        &mut self,
+        states: &[f64],
+        ctxs: &[SafetyContext],
+        u_h: &[f64],
+        threads: usize,
+    ) -> Result<Vec<Decision>> {
+        let n = u_h.len() / 2;
+        if u_h.len() != 2 * n || states.len() != 6 * n {
+            return Err(SascError::arg(
+                "states, u_h",
+                "n x 6 states and n x 2 inputs",
+                format!("{} and {} values", states.len(), u_h.len()),
+            ));
+        }
+        if ctxs.len() != 1 && ctxs.len() != n {
+            return Err(SascError::arg(
+                "contexts",
+                format!("one context or {n}"),
+                ctxs.len().to_string(),
+            ));
+        }
+        let row = |c: &mut SharedController, i: usize| {
+            let x: State = states[6 * i..6 * i + 6].try_into().expect("6");
+            let ctx = &ctxs[if ctxs.len() == 1 { 0 } else { i }];
+            c.decide(&x, ctx, [u_h[2 * i], u_h[2 * i + 1]])
+        };
+        let t = threads.min(n / MIN_ROWS_PER_THREAD).max(1);
+        if t == 1 {
+            return (0..n).map(|i| row(self, i)).collect();
+        }
+        let workers: Vec<Mutex<SharedController>> =
+            (0..t).map(|_| Mutex::new(self.clone())).collect();
+        let out: Vec<Mutex<Option<Result<Decision>>>> = (0..n).map(|_| Mutex::new(None)).collect();
+        pool::for_each_index(n, t, &|p, i| {
+            let mut c = workers[p].lock().unwrap_or_else(|e| e.into_inner());
+            let d = row(&mut c, i);
+            *out[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(d);
+        });
+        out.into_iter()
+            .map(|m| {
+                m.into_inner()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .unwrap_or_else(|| {
+                        Err(SascError::State("a batched decision was not made".into()))
+                    })
+            })
+            .collect()
     }
 
     /// The recoverability check of env action `u` at `x`: held for

@@ -3,7 +3,7 @@
 
 mod common_model;
 
-use common_model::{context, fitted, still};
+use common_model::{context, fitted, still, Lcg};
 use sasc_core::allocator::{Allocator, Mode, OnDisagree, Reason, UnsafePredicate};
 use sasc_core::cost::SafetyCost;
 use sasc_core::koopman::KoopmanModel;
@@ -218,4 +218,39 @@ fn the_feasible_backup_gives_only_producible_engine_commands() {
     }
     // The raw feedback does ask for side thrust the engine cannot give.
     assert!(fractional > 20, "{fractional}");
+}
+
+#[test]
+fn decide_many_equals_deciding_each_row_whatever_the_threads() {
+    // Rows safe and unsafe, near the obstacle and the ground, in one batch:
+    // spread over threads they must give exactly the one-by-one decisions.
+    let model = Arc::new(fitted());
+    let c = ctx();
+    let mut rng = Lcg(11);
+    let n = 57;
+    let mut states = Vec::new();
+    let mut u_h = Vec::new();
+    for _ in 0..n {
+        let lo = [2.0, 0.5, -0.8, -3.0, -3.0, -1.0];
+        states.extend_from_slice(&rng.state(lo, [18.0, 16.0, 0.8, 3.0, 2.0, 1.0]));
+        u_h.extend_from_slice(&[rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)]);
+    }
+    let mut one = controller(&model, UnsafePredicate::default(), Allocator::default());
+    let expected: Vec<_> = (0..n)
+        .map(|i| {
+            let x = states[6 * i..6 * i + 6].try_into().unwrap();
+            one.decide(&x, &c, [u_h[2 * i], u_h[2 * i + 1]]).unwrap()
+        })
+        .collect();
+    for threads in [1, 2, 3] {
+        let mut many = controller(&model, UnsafePredicate::default(), Allocator::default());
+        let got = many
+            .decide_many(&states, std::slice::from_ref(&c), &u_h, threads)
+            .unwrap();
+        assert_eq!(got, expected, "threads {threads}");
+    }
+    let mut bad = controller(&model, UnsafePredicate::default(), Allocator::default());
+    assert!(bad
+        .decide_many(&states[..12], std::slice::from_ref(&c), &u_h, 2)
+        .is_err());
 }

@@ -189,22 +189,29 @@ impl PySafetyController {
         Ok(PyArray1::from_slice(py, &out.u_a))
     }
 
-    /// Many decisions in one call (GIL released while deciding).
+    /// Many decisions in one call (GIL released while deciding; rows spread
+    /// over the cores, results as if decided one by one).
     ///
     /// Args:
     ///     states: (n, 6).
     ///     contexts: one context dict for all rows, or a list of n dicts.
     ///     u_h: (n, 2).
+    ///     threads: at most this many threads (None: every core).
     ///
     /// Returns:
     ///     dict(u (n, 2), u_a (n, 2), mode (n,) int8 codes 0/1/2, reason list of str).
+    #[pyo3(signature = (states, contexts, u_h, threads = None))]
     fn decide_batch<'py>(
         &mut self,
         py: Python<'py>,
         states: &Bound<'py, PyAny>,
         contexts: &Bound<'py, PyAny>,
         u_h: &Bound<'py, PyAny>,
+        threads: Option<usize>,
     ) -> PyResult<Bound<'py, PyDict>> {
+        if threads == Some(0) {
+            return Err(arg_err("threads", "an int >= 1 or None (every core)", "0"));
+        }
         let (s, a, n) = states_and_inputs((states, "states"), (u_h, "u_h"), 0)?;
         let mut ctxs = Vec::new();
         if let Ok(list) = contexts.cast::<PyList>() {
@@ -227,19 +234,19 @@ impl PySafetyController {
         }
         let (sv, av) = (s.to_vec(), a.to_vec());
         let inner = &mut self.inner;
+        let cores = std::thread::available_parallelism().map_or(1, |p| p.get());
+        let threads = threads.unwrap_or(cores).min(cores);
         let res = py.detach(|| -> sasc_core::Result<_> {
+            let ds = inner.decide_many(&sv, &ctxs, &av, threads)?;
             let mut u = Vec::with_capacity(2 * n);
             let mut ua = Vec::with_capacity(2 * n);
             let mut mode = Vec::with_capacity(n);
             let mut why = Vec::with_capacity(n);
-            for i in 0..n {
-                let x = sv[i * 6..i * 6 + 6].try_into().expect("6");
-                let c = &ctxs[if ctxs.len() == 1 { 0 } else { i }];
-                let dcs = inner.decide(&x, c, [av[2 * i], av[2 * i + 1]])?;
-                u.extend_from_slice(&dcs.u);
-                ua.extend_from_slice(&dcs.u_a);
-                mode.push(dcs.mode.code() as i8);
-                why.push(dcs.reason.as_str());
+            for d in &ds {
+                u.extend_from_slice(&d.u);
+                ua.extend_from_slice(&d.u_a);
+                mode.push(d.mode.code() as i8);
+                why.push(d.reason.as_str());
             }
             Ok((u, ua, mode, why))
         });
