@@ -4,13 +4,13 @@
 //! the batch seed and its index), and envs never share state, so results are
 //! bit-identical whatever the thread count.
 //!
-//! Threads: the process's [`crate::pool::Pool`] (`pool::with_shared`,
-//! shared with batched decisions; a batch stepped while another thread
-//! holds it steps on the caller alone); the calling thread works too. Each thread owns a fixed, contiguous share of the envs, so an env's
-//! rapier world stays in the cache of the core that stepped it last; a
-//! thread that finishes its share early takes the rest of another's in small
-//! chunks, so a thread the OS delays (a shared machine) does not hold the
-//! call up for long.
+//! Threads: the process's pool (`pool::for_each_index`, shared with batched
+//! decisions; a batch stepped while another thread holds it steps on the
+//! caller alone); the calling thread works too. Each thread owns a fixed,
+//! contiguous share of the envs, so an env's rapier world stays in the cache
+//! of the core that stepped it last; a thread that finishes its share early
+//! takes the rest of another's in small chunks, so a thread the OS delays (a
+//! shared machine) does not hold the call up for long.
 //!
 //! Speed: each env owns a rapier world, so a batch step walks N worlds that
 //! are cold in cache, where a single env's stays hot; that, not rapier's
@@ -19,14 +19,13 @@
 //! than per world. Figures and the command that measures them:
 //! docs/ecosystem.md, "Speed".
 
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use crate::env::{EnvConfig, LanderEnv};
 use crate::error::{Result, SascError};
 use crate::layout::Layout;
 use crate::limits::{ensure_count, MAX_BATCH_ENVS};
-use crate::pool::{with_shared, Pool};
+use crate::pool;
 use crate::rng::{derive_seed, Rng};
 use crate::scene::{State, STATE_DIM};
 
@@ -267,91 +266,61 @@ impl BatchEnv {
         }
         let (max_steps, autoreset) = (self.max_steps, self.autoreset);
         let threads = self.threads.min(self.cores).min(n / MIN_PER_THREAD).max(1);
-        let slots = &mut self.slots;
-        with_shared(threads, |pool| {
-            let Some(pool) = pool else {
-                return step_range(
-                    slots,
-                    actions,
-                    &mut out.states,
-                    &mut out.rewards,
-                    &mut out.outcomes,
-                    &mut out.truncated,
-                    &mut out.terminal_states,
-                    max_steps,
-                    autoreset,
-                );
-            };
-            step_parallel(pool, slots, actions, out, max_steps, autoreset)
-        })
-    }
-}
-
-/// [`BatchEnv::step`] on `pool`'s threads.
-fn step_parallel(
-    pool: &Pool,
-    slots: &mut [Slot],
-    actions: &[f64],
-    out: &mut BatchStep,
-    max_steps: u64,
-    autoreset: Autoreset,
-) -> Result<()> {
-    let n = slots.len();
-    let threads = pool.threads();
-    // Thread t's share is chunks [t * per, (t + 1) * per): the same envs
-    // every call.
-    let per = CHUNKS_PER_THREAD;
-    let chunk = n.div_ceil(threads * per);
-    let o = out;
-    let chunks: Vec<Mutex<Option<Chunk<'_>>>> = slots
-        .chunks_mut(chunk)
-        .zip(actions.chunks(2 * chunk))
-        .zip(o.states.chunks_mut(STATE_DIM * chunk))
-        .zip(o.rewards.chunks_mut(chunk))
-        .zip(o.outcomes.chunks_mut(chunk))
-        .zip(o.truncated.chunks_mut(chunk))
-        .zip(o.terminal_states.chunks_mut(STATE_DIM * chunk))
-        .map(|((((((slots, acts), st), rw), oc), tr), ts)| {
-            Mutex::new(Some(Chunk {
-                slots,
-                acts,
-                st,
-                rw,
-                oc,
-                tr,
-                ts,
-            }))
-        })
-        .collect();
-    let cursors: Vec<AtomicUsize> = (0..threads).map(|_| AtomicUsize::new(0)).collect();
-    let first_error = Mutex::new(None);
-    let work = |me: usize| {
-        // Own share first, then what is left of the others'.
-        for owner in (0..threads).map(|k| (me + k) % threads) {
-            loop {
-                let k = cursors[owner].fetch_add(1, Ordering::Relaxed);
-                if k >= per {
-                    break;
-                }
-                let taken = chunks
-                    .get(owner * per + k)
-                    .and_then(|c| c.lock().unwrap_or_else(|e| e.into_inner()).take());
-                let Some(c) = taken else { continue };
-                if let Err(e) = step_range(
-                    c.slots, c.acts, c.st, c.rw, c.oc, c.tr, c.ts, max_steps, autoreset,
-                ) {
-                    first_error
-                        .lock()
-                        .unwrap_or_else(|e| e.into_inner())
-                        .get_or_insert(e);
-                }
-            }
+        if threads == 1 {
+            return step_range(
+                &mut self.slots,
+                actions,
+                &mut out.states,
+                &mut out.rewards,
+                &mut out.outcomes,
+                &mut out.truncated,
+                &mut out.terminal_states,
+                max_steps,
+                autoreset,
+            );
         }
-    };
-    pool.run(&work);
-    match first_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
-        Some(e) => Err(e),
-        None => Ok(()),
+        // Chunks in env order: the pool hands each thread the same
+        // contiguous run of them every call.
+        let chunk = n.div_ceil(threads * CHUNKS_PER_THREAD);
+        let o = out;
+        let chunks: Vec<Mutex<Option<Chunk<'_>>>> = self
+            .slots
+            .chunks_mut(chunk)
+            .zip(actions.chunks(2 * chunk))
+            .zip(o.states.chunks_mut(STATE_DIM * chunk))
+            .zip(o.rewards.chunks_mut(chunk))
+            .zip(o.outcomes.chunks_mut(chunk))
+            .zip(o.truncated.chunks_mut(chunk))
+            .zip(o.terminal_states.chunks_mut(STATE_DIM * chunk))
+            .map(|((((((slots, acts), st), rw), oc), tr), ts)| {
+                Mutex::new(Some(Chunk {
+                    slots,
+                    acts,
+                    st,
+                    rw,
+                    oc,
+                    tr,
+                    ts,
+                }))
+            })
+            .collect();
+        let first_error = Mutex::new(None);
+        pool::for_each_index(chunks.len(), threads, &|_, i| {
+            let taken = chunks[i].lock().unwrap_or_else(|e| e.into_inner()).take();
+            let Some(c) = taken else { return };
+            if let Err(e) = step_range(
+                c.slots, c.acts, c.st, c.rw, c.oc, c.tr, c.ts, max_steps, autoreset,
+            ) {
+                first_error
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .get_or_insert(e);
+            }
+        });
+        match first_error.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
     }
 }
 
@@ -432,7 +401,7 @@ mod tests {
 
     #[test]
     fn pool_results_equal_serial_whatever_the_thread_changes() {
-        // Changing the thread count between calls restarts the pool; more
+        // Changing the thread count between calls changes the participants; more
         // threads than cores are capped at the cores.
         assert_eq!(run(&[1]), run(&[2, 3, 1, 2, 4]));
     }

@@ -1,5 +1,6 @@
-//! A small fork-join pool for [`crate::batch`]: the calling thread works
-//! too, and workers spin briefly between calls before they park.
+//! A small fork-join pool, one per process, for [`crate::batch`] and
+//! batched decisions (`SharedController::decide_many`): the calling thread
+//! works too, and workers spin briefly between calls before they park.
 //!
 //! Why not rayon: on a 2-core VM a rayon pool's caller blocks while its
 //! workers sleep between calls, and waking a sleeping virtual CPU costs tens
@@ -181,9 +182,10 @@ impl Drop for Pool {
 /// two pools' idle workers never spin against each other on the same cores.
 static SHARED: Mutex<Option<Pool>> = Mutex::new(None);
 
-/// Runs `f` with the process's pool of `threads` participants (started or
-/// restarted on demand), or with None when `threads` is 1, the pool cannot
-/// start, or another thread is using it (the caller then works alone:
+/// Runs `f` with the process's pool of at least `threads` participants
+/// (started, or grown, on demand: callers asking for fewer threads share it
+/// rather than restart it), or with None when `threads` is 1, the pool
+/// cannot start, or another thread is using it (the caller then works alone:
 /// results never depend on the thread count).
 pub fn with_shared<R>(threads: usize, f: impl FnOnce(Option<&Pool>) -> R) -> R {
     if threads <= 1 {
@@ -192,7 +194,7 @@ pub fn with_shared<R>(threads: usize, f: impl FnOnce(Option<&Pool>) -> R) -> R {
     let Ok(mut guard) = SHARED.try_lock() else {
         return f(None);
     };
-    if guard.as_ref().is_none_or(|p| p.threads() != threads) {
+    if guard.as_ref().is_none_or(|p| p.threads() < threads) {
         *guard = None; // joins the old workers first
         *guard = Pool::new(threads).ok();
     }
@@ -207,10 +209,14 @@ pub fn for_each_index(n: usize, threads: usize, work: &(dyn Fn(usize, usize) + S
     with_shared(threads.min(n).max(1), |pool| match pool {
         None => (0..n).for_each(|i| work(0, i)),
         Some(pool) => {
-            let t = pool.threads();
+            // The pool may be larger than asked for: the extra workers idle.
+            let t = threads.min(n).min(pool.threads());
             let per = n.div_ceil(t);
             let cursors: Vec<AtomicUsize> = (0..t).map(|k| AtomicUsize::new(k * per)).collect();
             pool.run(&|me| {
+                if me >= t {
+                    return;
+                }
                 for owner in (0..t).map(|k| (me + k) % t) {
                     let end = ((owner + 1) * per).min(n);
                     loop {

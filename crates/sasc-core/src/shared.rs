@@ -3,12 +3,11 @@
 
 use std::sync::{Arc, Mutex};
 
-use crate::pool;
-
 use crate::allocator::{Allocator, Mode, OnUnsafe, Reason, UnsafePredicate};
 use crate::cost::SafetyCost;
 use crate::error::{ensure_finite, Result, SascError};
 use crate::koopman::{KoopmanModel, Workspace};
+use crate::pool;
 use crate::sac::{Nominal, Sac, SacConfig, SacOutput};
 use crate::scene::{Action, SafetyContext, State};
 
