@@ -87,3 +87,39 @@ def test_shared_control_uses_the_worlds_own_adapter():
         box2d.ObstacleLunarLander(world="nowhere")
     with pytest.raises(ValueError, match="action"):
         env.step(np.array([np.nan, 0.0]))
+
+
+def _vertical_bias(model, world: str, seeds=range(900, 903)) -> float:
+    """Mean true minus predicted vertical acceleration (m/s^2) over the scripted
+    pilot's episodes in ``world``."""
+    from sasc.control.adapters import box2d_engine
+    from sasc.envs import ScriptedPilot
+
+    env = gym.make(box2d.ENV_IDS[world])
+    adapter = adapter_for(env)
+    errors = []
+    for seed in seeds:
+        obs, info = env.reset(seed=seed)
+        pilot = ScriptedPilot(height=box2d.GAP_Y)
+        x, _ = adapter(obs, info, env)
+        for _ in range(600):
+            a = np.asarray(pilot.act(x, info), dtype=float)
+            obs, _, term, trunc, info = env.step(a.astype(np.float32))
+            x1, _ = adapter(obs, info, env)
+            if term or trunc:
+                break
+            errors.append((x1[4] - model.predict(x, box2d_engine(a))[4]) / box2d.DT)
+            x = x1
+    env.close()
+    return float(np.mean(errors))
+
+
+def test_worlds_default_model_is_fitted_on_free_flight_and_unbiased_there():
+    from sasc.control.models import default_model
+
+    shared = SharedControl(gym.make(box2d.ENV_IDS["moving"]))
+    assert shared.model.to_json() == default_model("box2d-obstacle").to_json()
+    # Gymnasium's lander's model learnt a lift near the ground from legs-on-ground
+    # transitions: in these worlds it under-predicts the fall; the world's own does not.
+    assert _vertical_bias(default_model("box2d"), "moving") < -0.4
+    assert abs(_vertical_bias(default_model("box2d-obstacle"), "moving")) < 0.15

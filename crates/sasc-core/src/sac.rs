@@ -105,6 +105,11 @@ const DODGE_TOP: f64 = 2.0;
 /// under shared control, none alone; docs/control.md).
 const DODGE_ACCEL: f64 = 5.0;
 const DODGE_CROSS_MARGIN: f64 = 0.5;
+/// The dodge slows to a stop over the last DODGE_BRAKE s of its shift; at
+/// the decision's state it is never slower than the shift over the time
+/// left (whose floor is this 0.3 s), so that state's wanted velocity is the
+/// undamped one.
+const DODGE_BRAKE: f64 = 0.3;
 
 /// max(cos theta, 0.5) of the stabilising feedback's tilt compensation, by
 /// its 4th-order Taylor polynomial (within 0.4% where cos > 0.5): a libm cos
@@ -130,10 +135,39 @@ fn crossing_time(d: f64) -> f64 {
     }
 }
 
+/// A decision's obstacle dodge: move along the unit vector `n` at up to
+/// `speed` (m/s) until the position along `n` reaches `end` (m), slowing
+/// over the last DODGE_BRAKE s. A function of the state, so the backup of
+/// the recoverability check and the nominal over SAC's horizon stop where
+/// the shift is done; held as one velocity, a 2.5 s check carried a dodge of
+/// a 2.6 m shift 4-7 m, into the ground or the top edge.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Dodge {
+    n: [f64; 2],
+    speed: f64,
+    end: f64,
+}
+
+impl Dodge {
+    /// Wanted velocity (vx, vy) at `x` (zero once the shift is done).
+    #[inline(always)]
+    pub fn velocity(&self, x: &State) -> [f64; 2] {
+        let left = self.end - (x[0] * self.n[0] + x[1] * self.n[1]);
+        let s = (left * (1.0 / DODGE_BRAKE)).clamp(0.0, self.speed);
+        [self.n[0] * s, self.n[1] * s]
+    }
+}
+
 /// Wanted velocity (vx, vy) that takes the lander at `x` out of the path of
 /// the most imminent obstacle of `ctx` (zero if none threatens).
 pub fn dodge_velocity(x: &State, ctx: &SafetyContext) -> [f64; 2] {
-    let mut best: Option<(f64, [f64; 2])> = None;
+    plan_dodge(x, ctx).velocity(x)
+}
+
+/// The dodge of [`dodge_velocity`] as a plan the feedback follows from any
+/// state (`Dodge::velocity`).
+pub fn plan_dodge(x: &State, ctx: &SafetyContext) -> Dodge {
+    let mut best: Option<(f64, Dodge)> = None;
     for c in &ctx.obstacles {
         let w = [-c.velocity[0], -c.velocity[1]];
         let ww = w[0] * w[0] + w[1] * w[1];
@@ -183,10 +217,11 @@ pub fn dodge_velocity(x: &State, ctx: &SafetyContext) -> [f64; 2] {
         }
         let v = (shift / (tca - 0.3).max(0.3)).min(DODGE_VMAX);
         if best.is_none_or(|(t, _)| tca < t) {
-            best = Some((tca, [n[0] * v, n[1] * v]));
+            let end = x[0] * n[0] + x[1] * n[1] + shift;
+            best = Some((tca, Dodge { n, speed: v, end }));
         }
     }
-    best.map_or([0.0, 0.0], |(_, v)| v)
+    best.map_or(Dodge::default(), |(_, d)| d)
 }
 
 impl Nominal {
@@ -399,8 +434,10 @@ pub struct Sac {
     terms: Vec<ObstacleTerm>,
     /// 1 / (ax_theta, b_side, a_main) of `gains`, 0 where degenerate.
     inv_gains: [f64; 3],
-    /// Wanted velocity of this decision (Stabilize nominal, obstacle dodge).
-    dodge: [f64; 2],
+    /// This decision's obstacle dodge (Stabilize nominal).
+    dodge: Dodge,
+    /// Its wanted velocity at the decision's state (the cost's reference).
+    dodge_now: [f64; 2],
 }
 
 impl Sac {
@@ -437,7 +474,8 @@ impl Sac {
             inv_gains: [0.0; 3],
             terms: Vec::new(),
             lx: vec![[0.0; 6]; n + 1],
-            dodge: [0.0; 2],
+            dodge: Dodge::default(),
+            dodge_now: [0.0; 2],
         })
     }
 
@@ -526,7 +564,8 @@ impl Sac {
             inv(self.gains.b_side),
             inv(self.gains.a_main),
         ];
-        self.dodge = dodge_velocity(x, ctx);
+        self.dodge = plan_dodge(x, ctx);
+        self.dodge_now = self.dodge.velocity(x);
     }
 
     /// The stabilising feedback at `x` with the gains of the last
@@ -561,11 +600,12 @@ impl Sac {
         // Reciprocal gains of this decision (0 where a gain is degenerate):
         // multiplications on the horizon's serial path instead of divisions.
         let [inv_ax, inv_side, inv_main] = self.inv_gains;
-        let theta_star = (-STAB_KVX * (x[3] - self.dodge[0]) * inv_ax).clamp(-STAB_TILT, STAB_TILT);
+        let dodge = self.dodge.velocity(x);
+        let theta_star = (-STAB_KVX * (x[3] - dodge[0]) * inv_ax).clamp(-STAB_TILT, STAB_TILT);
         let alpha = STAB_K_ATT * (STAB_K_SPIN * (theta_star - x[2]) - x[5]);
         let side = alpha * inv_side;
         let main = if inv_main != 0.0 {
-            (g.trim[0] - STAB_KVY * (x[4] - self.dodge[1]) * inv_main) / tilt_factor(x[2])
+            (g.trim[0] - STAB_KVY * (x[4] - dodge[1]) * inv_main) / tilt_factor(x[2])
         } else {
             g.trim[0]
         };
@@ -590,7 +630,7 @@ impl Sac {
     #[inline(always)]
     fn velocity_reference(&self) -> [f64; 2] {
         match self.cfg.nominal {
-            Nominal::Stabilize => self.dodge,
+            Nominal::Stabilize => self.dodge_now,
             _ => [0.0, 0.0],
         }
     }
@@ -848,6 +888,34 @@ mod tests {
         let x = [7.36, 8.8, 0.0, 0.0, 0.0, 0.0];
         let v = dodge_velocity(&x, &crossing([14.5, 9.0], 6.0));
         assert!(v[1] > 0.0, "{v:?}");
+    }
+
+    #[test]
+    fn dodge_slows_and_stops_where_its_shift_ends() {
+        // On the path of a circle 2 s away (6.8 m at 3.4 m/s): up by the
+        // needed shift over the time left at the decision's state, zero once
+        // the lander is there, and the same speed half way.
+        let x = [10.0, 9.0, 0.0, 0.0, 0.0, 0.0];
+        let d = plan_dodge(&x, &crossing([16.8, 9.0], 0.0));
+        let need = 1.0 + DODGE_BODY + DODGE_MARGIN;
+        let v0 = d.velocity(&x);
+        assert!(
+            v0[0].abs() < 1e-12 && (v0[1] - need / 1.7).abs() < 1e-9,
+            "{v0:?}"
+        );
+        assert_eq!(
+            d.velocity(&[10.0, 9.0 + 0.5 * need, 0.0, 0.0, 0.0, 0.0]),
+            v0
+        );
+        let near = d.velocity(&[10.0, 9.0 + need - 0.1, 0.0, 0.0, 0.0, 0.0]);
+        assert!((near[1] - 0.1 / DODGE_BRAKE).abs() < 1e-9, "{near:?}");
+        assert_eq!(
+            d.velocity(&[10.0, 9.0 + need + 0.5, 0.0, 0.0, 0.0, 0.0]),
+            [0.0, 0.0]
+        );
+        // Nothing threatening: no dodge anywhere.
+        let none = plan_dodge(&x, &crossing([-16.8, 9.0], 0.0));
+        assert_eq!(none.velocity(&[3.0, 4.0, 0.0, 0.0, 0.0, 0.0]), [0.0, 0.0]);
     }
 
     /// The AVX2 build of a decision equals the baseline build bit for bit.

@@ -10,8 +10,17 @@ from pathlib import Path
 from sasc import envs
 from sasc._sasc import KoopmanModel
 
-#: Model name -> Gymnasium env id: the sasc envs, and Gymnasium's own lander.
-ENV_IDS = {**envs.ENV_IDS, "box2d": "LunarLanderContinuous-v3"}
+#: Model name -> the Gymnasium env id its data are collected in: the sasc envs,
+#: Gymnasium's own lander, and the Box2D obstacle worlds (``sasc.envs.box2d``). Those
+#: have Gymnasium's dynamics but a leg touching anything is a crash, so their model is
+#: fitted on free flight in their open world: Gymnasium's lander's episodes include
+#: legs-on-ground transitions, from which the "box2d" model learns a lift that grows
+#: towards the ground (docs/worlds.md, "Models").
+ENV_IDS = {
+    **envs.ENV_IDS,
+    "box2d": "LunarLanderContinuous-v3",
+    "box2d-obstacle": "sasc/Box2DObstacleOpen-v0",
+}
 #: Aliases accepted by :func:`default_model`.
 ALIASES = {"LunarLanderContinuous-v3": "box2d", "lunarlander": "box2d"}
 for _k, _v in list(ENV_IDS.items()):
@@ -56,7 +65,9 @@ def fit_default(name: str, *, n_transitions: int = FIT_TRANSITIONS, seed: int = 
     key = ALIASES.get(name, name)
     if key not in ENV_IDS:
         raise ValueError(f"layout_name: expected one of {sorted(ENV_IDS)}, got {name!r}")
-    if key != "box2d":
+    if key == "box2d-obstacle":
+        import sasc.envs.box2d  # noqa: F401  (registers the Box2D obstacle worlds)
+    elif key != "box2d":
         import sasc.envs  # noqa: F401  (registers the sasc ids)
     env = gym.make(ENV_IDS[key])
     try:

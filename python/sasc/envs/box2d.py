@@ -164,9 +164,9 @@ class ObstacleLunarLander(ll.LunarLander):
         super().__init__(render_mode=render_mode, continuous=True)
         self.world_spec = world
         self.finish_x = FINISH_X
-        #: The dynamics are Gymnasium's Box2D lander's, so is the default model
-        #: ``sasc.control.SharedControl`` picks (``default_model("box2d")``).
-        self.layout_name = "box2d"
+        #: The default model ``sasc.control.SharedControl`` picks: Gymnasium's
+        #: dynamics, fitted on free flight in the open world (``sasc.control.models``).
+        self.layout_name = "box2d-obstacle"
         self.obstacle_bodies: list[Any] = []
         self.moving_body: Any = None
         self.crash: str | None = None
