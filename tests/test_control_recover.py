@@ -155,10 +155,18 @@ def test_on_unsafe_and_recover_feasible_are_options_off_in_the_paper_preset():
 
 @pytest.mark.slow
 def test_the_certified_rescue_keeps_the_noisy_pilot_off_the_box2d_gap_circles(monkeypatch):
-    # Development seed 7 (benchmark cell box2d-gap / noisy): with SAC's own action as
-    # the rescue and fractional backup commands in the check, the lander sinks into
-    # the lower circle below the gap; with the defaults it does not.
+    # Development seed 7 (benchmark cell box2d-gap / noisy), flown on Gymnasium's
+    # lander's model, which under-predicts the fall there (the world's own model does
+    # not; docs/worlds.md): with SAC's own action as the rescue and fractional backup
+    # commands in the check, the lander sinks into the lower circle below the gap; with
+    # the defaults it does not.
+    import dataclasses
+
     from sasc.bench import safety
+    from sasc.bench.matrix import WORLDS
+
+    world = dataclasses.replace(WORLDS["box2d-gap"], model_key="box2d")
+    monkeypatch.setitem(WORLDS, "box2d-gap", world)
 
     def crashes(config: dict) -> int:
         monkeypatch.setitem(safety.CONFIGS, "sasc", config)

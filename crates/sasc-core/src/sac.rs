@@ -198,21 +198,39 @@ pub fn plan_dodge(x: &State, ctx: &SafetyContext) -> Dodge {
             |n: &[f64; 2], off: f64| n[1] < -0.3 && end_y(n, off) - ctx.ground_y < DODGE_GROUND;
         let too_high =
             |n: &[f64; 2], off: f64| n[1] > 0.3 && ctx.bounds[3] - end_y(n, off) < DODGE_TOP;
-        let mut shift = need - off;
-        if too_low(&n, off) || too_high(&n, off) {
-            // The far side means crossing the path (see DODGE_ACCEL); kept
-            // side: only as far as the limit allows.
-            if off > DODGE_BODY && crossing_time(need + off) + DODGE_CROSS_MARGIN > tca {
-                let room = if n[1] < 0.0 {
-                    (x[1] - ctx.ground_y - DODGE_GROUND) / -n[1]
-                } else {
-                    (ctx.bounds[3] - x[1] - DODGE_TOP) / n[1]
-                };
-                shift = shift.min(room.max(0.0));
+        let barred = |n: &[f64; 2], off: f64| too_low(n, off) || too_high(n, off);
+        // How far the lander may shift along n before the ground or top limit.
+        let room = |n: &[f64; 2]| {
+            if n[1] < 0.0 {
+                (x[1] - ctx.ground_y - DODGE_GROUND) / -n[1]
             } else {
-                n = [-n[0], -n[1]];
+                (ctx.bounds[3] - x[1] - DODGE_TOP) / n[1]
+            }
+            .max(0.0)
+        };
+        let mut shift = need - off;
+        if barred(&n, off) {
+            let far = [-n[0], -n[1]];
+            let far_barred = barred(&far, -off);
+            // The far side means crossing the path (see DODGE_ACCEL): a lander
+            // off the path keeps its side, shifting only as far as the limit
+            // allows, when crossing would not end in time or the far side is
+            // barred too; one on the path with both sides barred takes the
+            // side with more room, as far as it allows.
+            let keep = if off > DODGE_BODY {
+                far_barred || crossing_time(need + off) + DODGE_CROSS_MARGIN > tca
+            } else {
+                far_barred && room(&n) >= room(&far)
+            };
+            if keep {
+                shift = shift.min(room(&n));
+            } else {
+                n = far;
                 off = -off;
                 shift = need - off;
+                if far_barred {
+                    shift = shift.min(room(&n));
+                }
             }
         }
         let v = (shift / (tca - 0.3).max(0.3)).min(DODGE_VMAX);
@@ -888,6 +906,30 @@ mod tests {
         let x = [7.36, 8.8, 0.0, 0.0, 0.0, 0.0];
         let v = dodge_velocity(&x, &crossing([14.5, 9.0], 6.0));
         assert!(v[1] > 0.0, "{v:?}");
+    }
+
+    #[test]
+    fn dodge_in_a_low_world_barred_on_both_sides_stays_off_the_path() {
+        // Box2D's 10 m between ground and top: 1.1 m below a circle's path
+        // 2.4 s away, down is barred by the ground and the far side by the top
+        // edge: the lander keeps its side instead of climbing through the path.
+        let mut ctx = crossing([10.2, 9.0], 3.33);
+        ctx.bounds[3] = 13.33;
+        ctx.obstacles[0].velocity = [-2.14, 0.0];
+        let x = [5.1, 7.9, 0.0, 0.0, 0.0, 0.0];
+        let v = dodge_velocity(&x, &ctx);
+        assert!(v[1] <= 0.0, "no climb into the path: {v:?}");
+        // On the path, both sides barred: the side with more room (here up:
+        // 2.03 m to the top limit against 1.97 m to the ground one), only
+        // as far as that room.
+        let x = [5.1, 9.3, 0.0, 0.0, 0.0, 0.0];
+        let d = plan_dodge(&x, &ctx);
+        assert!(d.velocity(&x)[1] > 0.0, "{d:?}");
+        let top_limit = 13.33 - DODGE_TOP;
+        assert_eq!(
+            d.velocity(&[5.1, top_limit, 0.0, 0.0, 0.0, 0.0]),
+            [0.0, 0.0]
+        );
     }
 
     #[test]
