@@ -161,12 +161,12 @@ impl Dodge {
 /// Wanted velocity (vx, vy) that takes the lander at `x` out of the path of
 /// the most imminent obstacle of `ctx` (zero if none threatens).
 pub fn dodge_velocity(x: &State, ctx: &SafetyContext) -> [f64; 2] {
-    plan_dodge(x, ctx).velocity(x)
+    plan_dodge(x, ctx, false).velocity(x)
 }
 
 /// The dodge of [`dodge_velocity`] as a plan the feedback follows from any
-/// state (`Dodge::velocity`).
-pub fn plan_dodge(x: &State, ctx: &SafetyContext) -> Dodge {
+/// state (`Dodge::velocity`); `retreat`: [`SacConfig::dodge_retreat`].
+pub fn plan_dodge(x: &State, ctx: &SafetyContext, retreat: bool) -> Dodge {
     let mut best: Option<(f64, Dodge)> = None;
     for c in &ctx.obstacles {
         let w = [-c.velocity[0], -c.velocity[1]];
@@ -233,6 +233,27 @@ pub fn plan_dodge(x: &State, ctx: &SafetyContext) -> Dodge {
                 }
             }
         }
+        // A static obstacle (a gap's wall) where the shift ends: the far side
+        // if it is free, else away along the obstacle's path, ahead of it, as
+        // far as it gets before the closest approach.
+        let walled = |n: &[f64; 2], shift: f64| {
+            let e = [x[0] + n[0] * shift, x[1] + n[1] * shift];
+            ctx.obstacles.iter().any(|s| {
+                s.velocity == [0.0, 0.0]
+                    && (e[0] - s.center[0]).hypot(e[1] - s.center[1]) - s.radius < DODGE_BODY
+            })
+        };
+        if retreat && walled(&n, shift) {
+            let far = [-n[0], -n[1]];
+            let far_shift = need + off;
+            if !walled(&far, far_shift) && !barred(&far, -off) {
+                n = far;
+                shift = far_shift;
+            } else {
+                n = [-w[0] / speed, -w[1] / speed];
+                shift = DODGE_VMAX * (tca - 0.3).max(0.3);
+            }
+        }
         let v = (shift / (tca - 0.3).max(0.3)).min(DODGE_VMAX);
         if best.is_none_or(|(t, _)| tca < t) {
             let end = x[0] * n[0] + x[1] * n[1] + shift;
@@ -294,6 +315,12 @@ pub struct SacConfig {
     /// default searches only times whose interval covers t0; set it to the
     /// horizon for the textbook search.
     pub search_window: f64,
+    /// Where the obstacle dodge's shift would end in a static obstacle (a
+    /// gap's wall), dodge to the other side of the path if that is free,
+    /// else away along the obstacle's path, ahead of it, out of the gap
+    /// (`sac::plan_dodge`). Off by default: it turns crashes into timeouts
+    /// and costs successes (docs/control.md).
+    pub dodge_retreat: bool,
 }
 
 impl Default for SacConfig {
@@ -308,6 +335,7 @@ impl Default for SacConfig {
             omega: 0.5,
             nominal: Nominal::Stabilize,
             search_window: 0.1,
+            dodge_retreat: false,
         }
     }
 }
@@ -582,7 +610,7 @@ impl Sac {
             inv(self.gains.b_side),
             inv(self.gains.a_main),
         ];
-        self.dodge = plan_dodge(x, ctx);
+        self.dodge = plan_dodge(x, ctx, self.cfg.dodge_retreat);
         self.dodge_now = self.dodge.velocity(x);
     }
 
@@ -923,7 +951,7 @@ mod tests {
         // 2.03 m to the top limit against 1.97 m to the ground one), only
         // as far as that room.
         let x = [5.1, 9.3, 0.0, 0.0, 0.0, 0.0];
-        let d = plan_dodge(&x, &ctx);
+        let d = plan_dodge(&x, &ctx, false);
         assert!(d.velocity(&x)[1] > 0.0, "{d:?}");
         let top_limit = 13.33 - DODGE_TOP;
         assert_eq!(
@@ -933,12 +961,52 @@ mod tests {
     }
 
     #[test]
+    fn dodge_retreat_backs_out_of_a_walled_gap_ahead_of_the_circle() {
+        // In a 3.8 m gap between two static circles (the random layout
+        // `random-1`), a circle coming along the gap: up or down ends in a
+        // wall, so with `dodge_retreat` the lander backs out of the gap the
+        // way the circle moves; without it, it dodges into the wall.
+        let wall = |center: [f64; 2], radius: f64| Circle {
+            center,
+            radius,
+            velocity: [0.0, 0.0],
+        };
+        let ctx = SafetyContext {
+            legs_crash: false,
+            ground_y: 1.0,
+            bounds: [0.0, 40.0, 0.0, 20.0],
+            obstacles: vec![
+                wall([24.0, 2.86], 5.7),
+                wall([24.0, 16.48], 4.13),
+                Circle {
+                    center: [30.0, 10.46],
+                    radius: 1.3,
+                    velocity: [-3.6, 0.0],
+                },
+            ],
+        };
+        let x = [24.0, 10.46, 0.0, 0.0, 0.0, 0.0];
+        let v = plan_dodge(&x, &ctx, false).velocity(&x);
+        assert!(v[0] == 0.0 && v[1] != 0.0, "{v:?}");
+        let v = plan_dodge(&x, &ctx, true).velocity(&x);
+        assert!(v[0] < -1.0 && v[1].abs() < 1e-12, "{v:?}");
+        // Outside the gap, nothing walls the shift: the same vertical dodge.
+        let x = [14.0, 10.46, 0.0, 0.0, 0.0, 0.0];
+        let mut near = ctx.clone();
+        near.obstacles[2].center = [20.0, 10.46];
+        assert_eq!(
+            plan_dodge(&x, &near, true).velocity(&x),
+            plan_dodge(&x, &near, false).velocity(&x)
+        );
+    }
+
+    #[test]
     fn dodge_slows_and_stops_where_its_shift_ends() {
         // On the path of a circle 2 s away (6.8 m at 3.4 m/s): up by the
         // needed shift over the time left at the decision's state, zero once
         // the lander is there, and the same speed half way.
         let x = [10.0, 9.0, 0.0, 0.0, 0.0, 0.0];
-        let d = plan_dodge(&x, &crossing([16.8, 9.0], 0.0));
+        let d = plan_dodge(&x, &crossing([16.8, 9.0], 0.0), false);
         let need = 1.0 + DODGE_BODY + DODGE_MARGIN;
         let v0 = d.velocity(&x);
         assert!(
@@ -956,7 +1024,7 @@ mod tests {
             [0.0, 0.0]
         );
         // Nothing threatening: no dodge anywhere.
-        let none = plan_dodge(&x, &crossing([-16.8, 9.0], 0.0));
+        let none = plan_dodge(&x, &crossing([-16.8, 9.0], 0.0), false);
         assert_eq!(none.velocity(&[3.0, 4.0, 0.0, 0.0, 0.0, 0.0]), [0.0, 0.0]);
     }
 

@@ -9,14 +9,14 @@ import time
 
 def _cmd_safety(args) -> int:
     from sasc.bench import safety  # noqa: PLC0415 - lazy: fast --help
-    from sasc.bench.matrix import CONFIGS, OPERATORS, WORLDS  # noqa: PLC0415
+    from sasc.bench.matrix import DEFAULT_CONFIGS, OPERATORS, WORLDS  # noqa: PLC0415
     from sasc.cli import run_options  # noqa: PLC0415
     from sasc.seeds import is_reporting  # noqa: PLC0415
 
     quick = args.quick
     worlds = args.worlds or list(safety.QUICK_WORLDS if quick else WORLDS)
     operators = args.operators or list(safety.QUICK_OPERATORS if quick else OPERATORS)
-    configs = args.configs or list(CONFIGS)
+    configs = args.configs or list(DEFAULT_CONFIGS)
     episodes = args.episodes or (safety.QUICK_EPISODES if quick else safety.DEFAULT_EPISODES)
     if is_reporting(args.seed):
         print(
@@ -73,7 +73,9 @@ def register(subparsers) -> None:
     p.add_argument("--episodes", type=_positive_int, help="episodes per cell (10; quick 3)")
     p.add_argument("--worlds", nargs="+", choices=list(WORLDS), help="worlds (all)")
     p.add_argument("--operators", nargs="+", choices=list(OPERATORS), help="operators (all)")
-    p.add_argument("--configs", nargs="+", choices=list(CONFIGS), help="configurations (all)")
+    p.add_argument(
+        "--configs", nargs="+", choices=list(CONFIGS), help="configurations (sasc paper)"
+    )
     p.add_argument("--il-policy", default=None, help="a pi_il policy file: adds the pi_il row")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_safety)

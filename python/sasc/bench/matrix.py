@@ -20,7 +20,14 @@ from sasc.operators.base import Operator
 #: Shared-control configurations by name: ``SharedControl(env, **options)``.
 #: "paper" is the paper's method (``preset="paper"``); where ``SharedControl`` does not
 #: take that option yet its cells are reported as unavailable.
-CONFIGS: dict[str, SharedControlOptions] = {"sasc": {}, "paper": {"preset": "paper"}}
+#: "retreat" is the defaults with ``dodge_retreat`` (docs/control.md), off the default matrix.
+CONFIGS: dict[str, SharedControlOptions] = {
+    "sasc": {},
+    "paper": {"preset": "paper"},
+    "retreat": {"dodge_retreat": True},
+}
+#: The configurations ``sasc bench safety`` flies when ``--configs`` is not given.
+DEFAULT_CONFIGS = ("sasc", "paper")
 #: Column of the operator flying alone.
 ALONE = "alone"
 
@@ -218,6 +225,7 @@ def columns(configs: list[str] | tuple[str, ...]) -> list[str]:
 __all__ = [
     "ALONE",
     "CONFIGS",
+    "DEFAULT_CONFIGS",
     "FINISH_ONLY",
     "NEEDS_OPTION",
     "OPERATORS",

@@ -40,6 +40,7 @@ class ControllerOptions(TypedDict, total=False):
     omega: float
     nominal: Nominal
     search_window: float
+    dodge_retreat: bool
     # safety-only cost
     w_theta: float
     w_vx: float
