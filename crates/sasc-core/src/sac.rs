@@ -152,6 +152,9 @@ impl Dodge {
     /// Wanted velocity (vx, vy) at `x` (zero once the shift is done).
     #[inline(always)]
     pub fn velocity(&self, x: &State) -> [f64; 2] {
+        if self.speed == 0.0 {
+            return [0.0, 0.0]; // no dodge: the common case, on the horizon's serial path
+        }
         let left = self.end - (x[0] * self.n[0] + x[1] * self.n[1]);
         let s = (left * (1.0 / DODGE_BRAKE)).clamp(0.0, self.speed);
         [self.n[0] * s, self.n[1] * s]
