@@ -175,3 +175,27 @@ def test_the_certified_rescue_keeps_the_noisy_pilot_off_the_box2d_gap_circles(mo
 
     assert crashes({}) <= 1
     assert crashes({"on_unsafe": "autonomy", "recover_feasible": False}) >= 3
+
+
+def test_rescue_pulse_is_an_option_off_by_default():
+    m = default_model("open")
+    assert SafetyController(m).config["rescue_pulse"] is False
+    assert SafetyController(m, preset="paper").config["rescue_pulse"] is False
+    assert SafetyController(m, rescue_pulse=True).config["rescue_pulse"] is True
+
+
+@pytest.mark.slow
+def test_rescue_pulse_beats_the_adversary_in_the_box2d_gap(monkeypatch):
+    # Development seed 7 (benchmark cell box2d-gap / adversarial): the rescue's small
+    # attitude corrections fall in the side engine's dead zone and the adversary pins
+    # the lander against the lower circle; with full side pulses among the candidates
+    # it does not (docs/control.md, `rescue_pulse`).
+    pytest.importorskip("Box2D")
+    from sasc.bench import safety
+
+    def crashes(column: str) -> int:
+        cell = safety.Cell("box2d-gap", "adversarial", column, 10, 7)
+        return sum(e["outcome"].startswith("crash") for e in safety.run_cell(cell)["episodes"])
+
+    assert crashes("shared:sasc") >= 2
+    assert crashes("shared:pulse") == 0

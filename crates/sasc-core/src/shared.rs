@@ -272,17 +272,26 @@ impl SharedController {
     }
 
     /// [`OnUnsafe::Certified`]: of SAC's action `u_sac`, the backup's own
-    /// command at `x` and the backup's side command with full main thrust,
-    /// the first the recoverability check certifies, else the one whose
-    /// predicted first contact comes latest (ties: the earlier candidate).
+    /// command at `x` and the backup's side command with full main thrust
+    /// (and with `rescue_pulse` the two with a full side command the way the
+    /// backup turns), the first the recoverability check certifies, else the
+    /// one whose predicted first contact comes latest (ties: the earlier
+    /// candidate).
     fn rescue(&mut self, x: &State, ctx: &SafetyContext, u_sac: &Action) -> Action {
         let Some((_, k_sac)) = self.recover_contact(x, ctx, u_sac) else {
             return *u_sac;
         };
         let fb = self.sac.feedback_feasible(x);
-        let candidates = [self.sac.action_of(&fb), self.sac.action_of(&[1.0, fb[1]])];
+        let turn = self.sac.feedback(x)[1].signum();
+        let candidates = [
+            self.sac.action_of(&fb),
+            self.sac.action_of(&[1.0, fb[1]]),
+            self.sac.action_of(&[fb[0], turn]),
+            self.sac.action_of(&[1.0, turn]),
+        ];
+        let n = if self.allocator.rescue_pulse { 4 } else { 2 };
         let mut best = (*u_sac, k_sac);
-        for u in candidates {
+        for u in candidates.into_iter().take(n) {
             match self.recover_contact(x, ctx, &u) {
                 None => return u,
                 Some((_, k)) if k > best.1 => best = (u, k),

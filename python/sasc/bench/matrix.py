@@ -20,11 +20,13 @@ from sasc.operators.base import Operator
 #: Shared-control configurations by name: ``SharedControl(env, **options)``.
 #: "paper" is the paper's method (``preset="paper"``); where ``SharedControl`` does not
 #: take that option yet its cells are reported as unavailable.
-#: "retreat" is the defaults with ``dodge_retreat`` (docs/control.md), off the default matrix.
+#: "retreat" and "pulse" are the defaults with ``dodge_retreat`` and ``rescue_pulse``
+#: (docs/control.md), off the default matrix.
 CONFIGS: dict[str, SharedControlOptions] = {
     "sasc": {},
     "paper": {"preset": "paper"},
     "retreat": {"dodge_retreat": True},
+    "pulse": {"rescue_pulse": True},
 }
 #: The configurations ``sasc bench safety`` flies when ``--configs`` is not given.
 DEFAULT_CONFIGS = ("sasc", "paper")

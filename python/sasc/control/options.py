@@ -74,6 +74,7 @@ class ControllerOptions(TypedDict, total=False):
     # allocator
     on_disagree: OnDisagree
     on_unsafe: OnUnsafe
+    rescue_pulse: bool
 
 
 class SharedControlOptions(ControllerOptions, total=False):
