@@ -569,12 +569,12 @@ impl OnUnsafe {
 pub struct Allocator {
     pub on_disagree: OnDisagree,
     pub on_unsafe: OnUnsafe,
-    /// With the certified rescue, two more candidates after the backup's:
-    /// its main command, and full main, each with a full side command the
-    /// way the backup turns (its small attitude corrections fall inside the
-    /// side engine's dead zone). Off by default: it beats an adversarial
-    /// operator far more often but flies the autonomy's own way worse
-    /// (docs/control.md).
+    /// With the certified rescue and a tilted hull, two more candidates
+    /// after the backup's: its main command, and full main, each with a full
+    /// side command the way the backup turns (its small attitude corrections
+    /// fall inside the side engine's dead zone). Off by default: it beats an
+    /// adversarial operator more often, but its effect on the autonomy's own
+    /// flying is mixed (docs/control.md).
     pub rescue_pulse: bool,
 }
 

@@ -18,6 +18,10 @@ pub const PRESETS: [&str; 2] = ["default", "paper"];
 /// surface (m). The paper calls it "empirically chosen" without a value;
 /// 1.5 m is the value sasc used before the hull predicate.
 pub const PAPER_OBSTACLE_DISTANCE: f64 = 1.5;
+/// `rescue_pulse` adds its full side pulses only on a hull tilted more than
+/// this (rad): offered on every rescue, they spun the autonomy's own flight
+/// (docs/control.md, `rescue_pulse`).
+const PULSE_TILT: f64 = 0.15;
 
 /// Every option of a [`SharedController`], as one value.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -273,10 +277,10 @@ impl SharedController {
 
     /// [`OnUnsafe::Certified`]: of SAC's action `u_sac`, the backup's own
     /// command at `x` and the backup's side command with full main thrust
-    /// (and with `rescue_pulse` the two with a full side command the way the
-    /// backup turns), the first the recoverability check certifies, else the
-    /// one whose predicted first contact comes latest (ties: the earlier
-    /// candidate).
+    /// (and with `rescue_pulse`, on a hull tilted more than PULSE_TILT, the
+    /// two with a full side command the way the backup turns), the first the
+    /// recoverability check certifies, else the one whose predicted first
+    /// contact comes latest (ties: the earlier candidate).
     fn rescue(&mut self, x: &State, ctx: &SafetyContext, u_sac: &Action) -> Action {
         let Some((_, k_sac)) = self.recover_contact(x, ctx, u_sac) else {
             return *u_sac;
@@ -289,7 +293,12 @@ impl SharedController {
             self.sac.action_of(&[fb[0], turn]),
             self.sac.action_of(&[1.0, turn]),
         ];
-        let n = if self.allocator.rescue_pulse { 4 } else { 2 };
+        let tilted = x[2].abs() > PULSE_TILT;
+        let n = if self.allocator.rescue_pulse && tilted {
+            4
+        } else {
+            2
+        };
         let mut best = (*u_sac, k_sac);
         for u in candidates.into_iter().take(n) {
             match self.recover_contact(x, ctx, &u) {
