@@ -101,8 +101,7 @@ const DODGE_TOP: f64 = 2.0;
 /// DODGE_ACCEL m/s^2 up to DODGE_VMAX) ends DODGE_CROSS_MARGIN s before the
 /// obstacle's closest approach; otherwise the lander keeps its side. Sent
 /// across regardless, a lander below a crossing circle near the ground
-/// climbed into it (dev seed 7, `box2d-moving`: 2 of 20 pilot trials crashed
-/// under shared control, none alone; docs/control.md).
+/// climbed into it (measured effect: docs/control.md).
 const DODGE_ACCEL: f64 = 5.0;
 const DODGE_CROSS_MARGIN: f64 = 0.5;
 /// The dodge slows to a stop over the last DODGE_BRAKE s of its shift; at
@@ -139,8 +138,9 @@ fn crossing_time(d: f64) -> f64 {
 /// `speed` (m/s) until the position along `n` reaches `end` (m), slowing
 /// over the last DODGE_BRAKE s. A function of the state, so the backup of
 /// the recoverability check and the nominal over SAC's horizon stop where
-/// the shift is done; held as one velocity, a 2.5 s check carried a dodge of
-/// a 2.6 m shift 4-7 m, into the ground or the top edge.
+/// the shift is done; held as one velocity, the check's backup carried a
+/// dodge far past its shift, into the ground or the top edge
+/// (docs/control.md).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Dodge {
     n: [f64; 2],

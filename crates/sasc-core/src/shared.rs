@@ -286,19 +286,20 @@ impl SharedController {
             return *u_sac;
         };
         let fb = self.sac.feedback_feasible(x);
-        let turn = self.sac.feedback(x)[1].signum();
-        let candidates = [
+        let mut candidates = [
             self.sac.action_of(&fb),
             self.sac.action_of(&[1.0, fb[1]]),
-            self.sac.action_of(&[fb[0], turn]),
-            self.sac.action_of(&[1.0, turn]),
+            [0.0; 2],
+            [0.0; 2],
         ];
-        let tilted = x[2].abs() > PULSE_TILT;
-        let n = if self.allocator.rescue_pulse && tilted {
-            4
-        } else {
-            2
-        };
+        let mut n = 2;
+        if self.allocator.rescue_pulse && x[2].abs() > PULSE_TILT {
+            // Only then: the unsaturated feedback is one more evaluation.
+            let turn = self.sac.feedback(x)[1].signum();
+            candidates[2] = self.sac.action_of(&[fb[0], turn]);
+            candidates[3] = self.sac.action_of(&[1.0, turn]);
+            n = 4;
+        }
         let mut best = (*u_sac, k_sac);
         for u in candidates.into_iter().take(n) {
             match self.recover_contact(x, ctx, &u) {
