@@ -52,6 +52,23 @@ def test_diving_at_the_ground_is_not(ctrl):
     assert (d["mode"], d["reason"]) == ("replaced", "unrecoverable_ground")
 
 
+def test_a_spinning_hull_high_up_is_not(ctrl):
+    # Development seed 5, open env, pi_il-sc: 14 m up, tilted 0.6 rad and spinning at
+    # 2 rad/s; the operator's input is blocked (engines off). On the model the backup
+    # straightens it only by tilting to 1.2 rad first, where the model is not to be
+    # trusted (docs/control.md, `recover_tilt`); without that limit nothing is near
+    # within 2.5 s and the spin is certified until no rescue is left.
+    x = np.array([14.31, 15.13, 0.6, 5.76, -3.36, 2.07])
+    d = ctrl.decide(x, FREE, [0.0, -1.0])
+    assert (d["mode"], d["reason"]) == ("replaced", "unrecoverable_tilt")
+    unlimited = SafetyController(default_model("open"), recover=0.2, recover_tilt=None, **ONLY)
+    assert unlimited.decide(x, FREE, [0.0, -1.0])["mode"] != "replaced"
+    # the same tilt without the spin straightens within the limit
+    assert ctrl.decide(np.array([14.31, 15.13, 0.6, 0.0, 0.0, 0.0]), FREE, [0.0, 0.0])["mode"] != "replaced"
+    with pytest.raises(InvalidArgumentError, match="recover_tilt"):
+        SafetyController(default_model("open"), recover_tilt=-1.0)
+
+
 def test_a_crossing_obstacle_is_seen_before_the_fixed_limits_would(ctrl):
     # An obstacle 5 m away closing at 4 m/s: statically clear by far.
     ctx = {**FREE, "obstacles": np.array([[25.5, 10.0, 1.0, -4.0, 0.0]])}
@@ -72,6 +89,18 @@ def test_a_slow_upright_touch_down_is_a_landing(ctrl):
     assert ctrl.decide(x, FREE, [0.2, 0.0])["mode"] != "replaced"
     # engines cut there, the legs meet the ground too fast: the hull follows
     assert ctrl.decide(x, FREE, [-1.0, 0.0])["reason"] == "unrecoverable_ground"
+
+
+def test_a_landing_in_a_crossing_circles_path_is_not(ctrl):
+    # Development seed 3, moving env, pi_il-sc: the lander set down near the start and a
+    # circle rolled along the ground into it; the check ended at the touch-down as safe.
+    # Resting there, the hull is checked against the moving obstacles to the horizon.
+    x = np.array([20.0, 1.0 + 0.71 + 0.15, 0.0, 0.0, -0.3, 0.0])
+    rolling = dict(FREE, obstacles=np.array([[26.0, 2.2, 1.2, -3.0, 0.0]]))
+    assert ctrl.decide(x, rolling, [0.2, 0.0])["reason"] == "unrecoverable_obstacle"
+    # the same circle rolling away leaves the landing safe
+    away = dict(FREE, obstacles=np.array([[26.0, 2.2, 1.2, 3.0, 0.0]]))
+    assert ctrl.decide(x, away, [0.2, 0.0])["mode"] != "replaced"
 
 
 def test_a_fast_skimming_touch_is_not_a_landing(ctrl):
@@ -177,11 +206,11 @@ def test_the_certified_rescue_keeps_the_noisy_pilot_off_the_box2d_gap_circles(mo
     assert crashes({"on_unsafe": "autonomy", "recover_feasible": False}) >= 3
 
 
-def test_rescue_pulse_is_an_option_off_by_default():
+def test_rescue_pulse_is_on_by_default_and_off_in_the_paper_preset():
     m = default_model("open")
-    assert SafetyController(m).config["rescue_pulse"] is False
+    assert SafetyController(m).config["rescue_pulse"] is True
     assert SafetyController(m, preset="paper").config["rescue_pulse"] is False
-    assert SafetyController(m, rescue_pulse=True).config["rescue_pulse"] is True
+    assert SafetyController(m, rescue_pulse=False).config["rescue_pulse"] is False
 
 
 @pytest.mark.slow
@@ -197,5 +226,5 @@ def test_rescue_pulse_beats_the_adversary_in_the_box2d_gap(monkeypatch):
         cell = safety.Cell("box2d-gap", "adversarial", column, 10, 7)
         return sum(e["outcome"].startswith("crash") for e in safety.run_cell(cell)["episodes"])
 
-    with_pulse, without = crashes("shared:pulse"), crashes("shared:sasc")
+    with_pulse, without = crashes("shared:sasc"), crashes("shared:no-pulse")
     assert with_pulse <= 1 and without >= 2, (with_pulse, without)

@@ -18,7 +18,7 @@ use crate::cost::{hull_clearance_sc, BODY_POINTS, HULL_EXTENT};
 use crate::error::{Result, SascError};
 use crate::koopman::{KoopmanModel, ModelInput, Workspace};
 use crate::sac::action_to_engine;
-use crate::scene::{Action, SafetyContext, State};
+use crate::scene::{Action, Circle, SafetyContext, State};
 
 /// Who decided the applied action. Integer codes 0, 1, 2 (trajectory files).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -68,6 +68,9 @@ pub enum Reason {
     UnrecoverableObstacle,
     UnrecoverableGround,
     UnrecoverableEdge,
+    /// The backup's predicted hull tilting past
+    /// [`UnsafePredicate::recover_tilt`].
+    UnrecoverableTilt,
 }
 
 impl Reason {
@@ -87,6 +90,7 @@ impl Reason {
             Reason::UnrecoverableObstacle => "unrecoverable_obstacle",
             Reason::UnrecoverableGround => "unrecoverable_ground",
             Reason::UnrecoverableEdge => "unrecoverable_edge",
+            Reason::UnrecoverableTilt => "unrecoverable_tilt",
         }
     }
 
@@ -193,6 +197,13 @@ pub struct UnsafePredicate {
     /// commands the check certified fine attitude corrections the lander
     /// could not make, and fired too late near obstacles.
     pub recover_feasible: bool,
+    /// The recoverability check also fails where the predicted hull tilts
+    /// more than this (rad), or more than it is tilted now if that is more.
+    /// The model is fitted on flight that stays near upright: past about
+    /// 1 rad it gives the side engine several times the authority it has,
+    /// so it certified a spinning hull as recoverable until no rescue was
+    /// left (docs/control.md). None disables.
+    pub recover_tilt: Option<f64>,
 }
 
 impl Default for UnsafePredicate {
@@ -214,6 +225,7 @@ impl Default for UnsafePredicate {
             recover_horizon: 2.5,
             recover_margin: 0.25,
             recover_feasible: true,
+            recover_tilt: Some(0.8),
         }
     }
 }
@@ -232,6 +244,7 @@ impl UnsafePredicate {
             lookahead: 0.0,
             obstacle_lookahead: 0.0,
             recover: None,
+            recover_tilt: None,
             ..Self::default()
         }
     }
@@ -259,6 +272,15 @@ impl UnsafePredicate {
                 "a finite value >= 0 m",
                 self.edge_tilt_distance.to_string(),
             ));
+        }
+        if let Some(t) = self.recover_tilt {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(SascError::arg(
+                    "recover_tilt",
+                    "a finite value > 0 rad or None",
+                    t.to_string(),
+                ));
+            }
         }
         if !(self.recover_margin.is_finite() && self.recover_margin >= 0.0) {
             return Err(SascError::arg(
@@ -418,19 +440,32 @@ impl UnsafePredicate {
 }
 
 impl UnsafePredicate {
+    /// Whether the hull at predicted state `x` (time offset `t`) comes within
+    /// `recover_margin` of one of `obstacles`.
+    #[inline(always)]
+    fn meets_obstacle<'a>(
+        &self,
+        x: &State,
+        sc: (f64, f64),
+        t: f64,
+        mut obstacles: impl Iterator<Item = &'a Circle>,
+    ) -> bool {
+        let m = self.recover_margin;
+        obstacles.any(|c| {
+            let reach = c.radius + HULL_EXTENT + m;
+            let o = c.center_at(t);
+            let (dx, dy) = (x[0] - o[0], x[1] - o[1]);
+            dx * dx + dy * dy < reach * reach
+                && hull_clearance_sc([x[0], x[1], x[2]], sc, c, t).0 < m
+        })
+    }
+
     /// What the hull at predicted state `x` (time offset `t`) meets.
     #[inline(always)]
     fn contact(&self, x: &State, (s, co): (f64, f64), t: f64, ctx: &SafetyContext) -> Contact {
         let m = self.recover_margin;
-        for c in &ctx.obstacles {
-            let reach = c.radius + HULL_EXTENT + m;
-            let o = c.center_at(t);
-            let (dx, dy) = (x[0] - o[0], x[1] - o[1]);
-            if dx * dx + dy * dy < reach * reach
-                && hull_clearance_sc([x[0], x[1], x[2]], (s, co), c, t).0 < m
-            {
-                return Contact::Hit(Reason::UnrecoverableObstacle);
-            }
+        if self.meets_obstacle(x, (s, co), t, ctx.obstacles.iter()) {
+            return Contact::Hit(Reason::UnrecoverableObstacle);
         }
         let [x0, x1, _, y1] = ctx.bounds;
         if x[0] - x0 < m || x1 - x[0] < m || y1 - x[1] < m {
@@ -486,13 +521,26 @@ impl UnsafePredicate {
         let u = model_input(model, u);
         let mut xk = *x;
         let mut sc = x[2].sin_cos();
+        let tilt_cap = self
+            .recover_tilt
+            .map_or(f64::INFINITY, |t| t.max(x[2].abs()));
         for k in 1..=n {
             let uk = if k <= n_hold { u } else { backup(&xk) };
             xk = model.step_sc(&xk, sc, &uk, ws);
             sc = xk[2].sin_cos();
+            if xk[2].abs() > tilt_cap {
+                return Some((Reason::UnrecoverableTilt, k));
+            }
             match self.contact(&xk, sc, k as f64 * dt, ctx) {
                 Contact::Clear => {}
-                Contact::Landed => return None,
+                Contact::Landed => {
+                    // A touch-down ends the flight, not the check: the lander
+                    // rests there while moving obstacles keep coming.
+                    let moving = || ctx.obstacles.iter().filter(|c| c.velocity != [0.0, 0.0]);
+                    return (k + 1..=n)
+                        .find(|&j| self.meets_obstacle(&xk, sc, j as f64 * dt, moving()))
+                        .map(|j| (Reason::UnrecoverableObstacle, j));
+                }
                 Contact::Hit(r) => return Some((r, k)),
             }
         }
@@ -572,9 +620,8 @@ pub struct Allocator {
     /// With the certified rescue and a tilted hull, two more candidates
     /// after the backup's: its main command, and full main, each with a full
     /// side command the way the backup turns (its small attitude corrections
-    /// fall inside the side engine's dead zone). Off by default: it beats an
-    /// adversarial operator more often, but its effect on the autonomy's own
-    /// flying is mixed (docs/control.md).
+    /// fall inside the side engine's dead zone, so a hull an operator has
+    /// tilted stays tilted and drifts; docs/control.md).
     pub rescue_pulse: bool,
 }
 
@@ -583,7 +630,7 @@ impl Default for Allocator {
         Allocator {
             on_disagree: OnDisagree::Zero,
             on_unsafe: OnUnsafe::Certified,
-            rescue_pulse: false,
+            rescue_pulse: true,
         }
     }
 }

@@ -3,7 +3,7 @@
 
 use std::sync::{Arc, Mutex};
 
-use crate::allocator::{Allocator, Mode, OnUnsafe, Reason, UnsafePredicate};
+use crate::allocator::{Allocator, Mode, OnDisagree, OnUnsafe, Reason, UnsafePredicate};
 use crate::cost::SafetyCost;
 use crate::error::{ensure_finite, Result, SascError};
 use crate::koopman::{KoopmanModel, Workspace};
@@ -73,9 +73,11 @@ impl ControllerConfig {
                 ..SafetyCost::default()
             },
             predicate: UnsafePredicate::paper(PAPER_OBSTACLE_DISTANCE),
+            // The paper's allocator has no rescue, so no rescue pulses.
             allocator: Allocator {
+                on_disagree: OnDisagree::Zero,
                 on_unsafe: OnUnsafe::Autonomy,
-                ..Allocator::default()
+                rescue_pulse: false,
             },
         }
     }

@@ -44,8 +44,9 @@ fn build(
 ///         edge_tilt_distance in m; lookahead,
 ///         obstacle_lookahead in s or None for off; recover: s of the
 ///         applied action before the backup, or None; recover_horizon in s,
-///         recover_margin in m, recover_feasible: bool), on_disagree = "zero" |
-///         "autonomy" | "project" and on_unsafe = "autonomy" | "certified".
+///         recover_margin in m, recover_feasible: bool, recover_tilt in rad
+///         or None), on_disagree = "zero" | "autonomy" | "project",
+///         on_unsafe = "autonomy" | "certified" and rescue_pulse: bool.
 ///         Names and defaults: ``SafetyController.options()``
 ///         (docs/control.md).
 #[pyclass(name = "SafetyController", module = "sasc._sasc")]

@@ -20,13 +20,13 @@ from sasc.operators.base import Operator
 #: Shared-control configurations by name: ``SharedControl(env, **options)``.
 #: "paper" is the paper's method (``preset="paper"``); where ``SharedControl`` does not
 #: take that option yet its cells are reported as unavailable.
-#: "retreat" and "pulse" are the defaults with ``dodge_retreat`` and ``rescue_pulse``
-#: (docs/control.md), off the default matrix.
+#: "retreat" is the defaults with ``dodge_retreat``, "no-pulse" without
+#: ``rescue_pulse`` (docs/control.md); both off the default matrix.
 CONFIGS: dict[str, SharedControlOptions] = {
     "sasc": {},
     "paper": {"preset": "paper"},
     "retreat": {"dodge_retreat": True},
-    "pulse": {"rescue_pulse": True},
+    "no-pulse": {"rescue_pulse": False},
 }
 #: The configurations ``sasc bench safety`` flies when ``--configs`` is not given.
 DEFAULT_CONFIGS = ("sasc", "paper")

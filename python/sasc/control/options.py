@@ -71,6 +71,7 @@ class ControllerOptions(TypedDict, total=False):
     recover_horizon: float
     recover_margin: float
     recover_feasible: bool
+    recover_tilt: float | None
     # allocator
     on_disagree: OnDisagree
     on_unsafe: OnUnsafe
