@@ -19,9 +19,10 @@ pub const PRESETS: [&str; 2] = ["default", "paper"];
 /// 1.5 m is the value sasc used before the hull predicate.
 pub const PAPER_OBSTACLE_DISTANCE: f64 = 1.5;
 /// `rescue_pulse` adds its full side pulses only on a hull tilted more than
-/// this (rad): offered on every rescue, they spun the autonomy's own flight
-/// (docs/control.md, `rescue_pulse`).
-const PULSE_TILT: f64 = 0.15;
+/// this (rad). Offered on every rescue before `recover_tilt` refused to
+/// certify spins, they spun the autonomy's own flight (docs/control.md,
+/// `rescue_pulse`).
+const PULSE_TILT: f64 = 0.05;
 
 /// Every option of a [`SharedController`], as one value.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
