@@ -11,7 +11,9 @@ python3 -c "import sasc._sasc" # fail early if the extension did not build
 
 echo "== cargo fmt";    cargo fmt --all -- --check
 echo "== cargo clippy"; cargo clippy --workspace --all-targets -- -D warnings
-echo "== ruff";         ruff check python tests benches examples && ruff format --check python tests benches examples
+# One command per line: under `set -e` a failing command before `&&` does not stop the script.
+echo "== ruff";         ruff check python tests benches examples
+echo "== ruff format";  ruff format --check python tests benches examples
 echo "== stubtest";     python3 -m mypy.stubtest sasc._sasc
 echo "== mypy";         python3 -m mypy
 echo "== cargo test";   cargo test -p sasc-core

@@ -64,7 +64,8 @@ def test_a_spinning_hull_high_up_is_not(ctrl):
     unlimited = SafetyController(default_model("open"), recover=0.2, recover_tilt=None, **ONLY)
     assert unlimited.decide(x, FREE, [0.0, -1.0])["mode"] != "replaced"
     # the same tilt without the spin straightens within the limit
-    assert ctrl.decide(np.array([14.31, 15.13, 0.6, 0.0, 0.0, 0.0]), FREE, [0.0, 0.0])["mode"] != "replaced"
+    still = np.array([14.31, 15.13, 0.6, 0.0, 0.0, 0.0])
+    assert ctrl.decide(still, FREE, [0.0, 0.0])["mode"] != "replaced"
     with pytest.raises(InvalidArgumentError, match="recover_tilt"):
         SafetyController(default_model("open"), recover_tilt=-1.0)
 
