@@ -323,7 +323,7 @@ impl UnsafePredicate {
         }
         if let Some(d) = self.obstacle_clearance {
             for c in &ctx.obstacles {
-                if moving_only && c.velocity == [0.0, 0.0] {
+                if moving_only && !c.is_moving() {
                     continue;
                 }
                 // The outline is within HULL_EXTENT of the centre: skip far
@@ -404,7 +404,7 @@ impl UnsafePredicate {
         let body_steps = (self.lookahead / dt).round() as usize;
         let obstacles = self.obstacle_distance.is_some() || self.obstacle_clearance.is_some();
         let relevant = if self.moving_lookahead() {
-            ctx.obstacles.iter().any(|c| c.velocity != [0.0, 0.0])
+            ctx.obstacles.iter().any(Circle::is_moving)
         } else {
             !ctx.obstacles.is_empty()
         };
@@ -536,7 +536,7 @@ impl UnsafePredicate {
                 Contact::Landed => {
                     // A touch-down ends the flight, not the check: the lander
                     // rests there while moving obstacles keep coming.
-                    let moving = || ctx.obstacles.iter().filter(|c| c.velocity != [0.0, 0.0]);
+                    let moving = || ctx.obstacles.iter().filter(|c| c.is_moving());
                     return (k + 1..=n)
                         .find(|&j| self.meets_obstacle(&xk, sc, j as f64 * dt, moving()))
                         .map(|j| (Reason::UnrecoverableObstacle, j));

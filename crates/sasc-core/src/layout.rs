@@ -259,7 +259,7 @@ impl Layout {
                     c.radius
                 )));
             }
-            if c.velocity != [0.0, 0.0] {
+            if c.is_moving() {
                 return Err(bad(format!(
                     "obstacle {i} is static and must have zero velocity, got {:?} (use a spawner for moving obstacles)",
                     c.velocity

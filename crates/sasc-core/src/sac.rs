@@ -242,7 +242,7 @@ pub fn plan_dodge(x: &State, ctx: &SafetyContext, retreat: bool) -> Dodge {
         let walled = |n: &[f64; 2], shift: f64| {
             let e = [x[0] + n[0] * shift, x[1] + n[1] * shift];
             ctx.obstacles.iter().any(|s| {
-                s.velocity == [0.0, 0.0]
+                !s.is_moving()
                     && (e[0] - s.center[0]).hypot(e[1] - s.center[1]) - s.radius < DODGE_BODY
             })
         };

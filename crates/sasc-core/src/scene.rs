@@ -33,6 +33,12 @@ pub struct Circle {
 }
 
 impl Circle {
+    /// Whether the circle moves (a static obstacle has zero velocity).
+    #[inline(always)]
+    pub fn is_moving(&self) -> bool {
+        self.velocity != [0.0, 0.0]
+    }
+
     /// Centre after `dt` seconds of constant-velocity motion.
     pub fn center_at(&self, dt: f64) -> [f64; 2] {
         [
