@@ -32,6 +32,19 @@ def test_matrix_skips_cells_that_do_not_apply_and_checks_its_arguments():
         safety.matrix(["open"], ["pilot"], ["sasc"], 0, 0)
 
 
+def test_layout_seed_picks_the_random_worlds_layouts_and_is_checked():
+    from sasc.bench.matrix import WORLDS
+    from sasc.envs.random_layouts import random_layout
+
+    assert WORLDS["random-1"].seeded and not WORLDS["open"].seeded
+    env = WORLDS["random-1"].make(3)
+    assert env.unwrapped.layout == random_layout(3, 1) != random_layout(0, 1)
+    cells = safety.matrix(["random-1", "open"], ["pilot"], ["sasc"], 1, 0, layout_seed=3)
+    assert {c.layout_seed for c in cells} == {3}
+    with pytest.raises(InvalidArgumentError, match="layout_seed"):
+        safety.matrix(["random-1"], ["pilot"], ["sasc"], 1, 0, layout_seed=-1)
+
+
 def test_small_cell_runs_stores_and_resumes(tmp_path, monkeypatch):
     cells = safety.matrix(["open"], ["pilot", "adversarial"], ["sasc"], 2, 0)
     data = safety.run_bench(tmp_path, cells, executor="serial", progress=False)
@@ -70,6 +83,13 @@ def test_cli(tmp_path):
         "open__adversarial__alone",
         "open__adversarial__shared-sasc",
     ]
+    out = tmp_path / "layouts"
+    argv = ["bench", "safety", "--out", str(out), "--worlds", "random-0", "--operators",
+            "pilot", "--configs", "sasc", "--episodes", "1", "--workers", "1",
+            "--layout-seed", "2", "--no-progress"]  # fmt: skip
+    assert main(argv) == 0
+    assert json.loads((out / "results.json").read_text())["settings"]["layout_seed"] == 2
+    assert "random layouts of seed 2" in (out / "table.md").read_text()
 
 
 def _cell(world, operator, column, n, crash, success, attribution=(0, 0, 0)):

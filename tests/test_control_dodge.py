@@ -1,8 +1,9 @@
-"""The obstacle dodge's opt-in retreat (`dodge_retreat`) through the Python API."""
+"""The obstacle dodge's retreat out of a walled gap (`dodge_retreat`) through the Python API."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from sasc._sasc import SafetyController
 from sasc.control.models import default_model
 
@@ -17,15 +18,29 @@ GAP = {
 }
 
 
-def test_dodge_retreat_is_off_by_default_and_changes_the_autonomy_in_a_walled_gap():
+def test_dodge_retreat_is_on_by_default_off_in_the_paper_and_changes_a_walled_gap():
     model = default_model("passage")
-    assert SafetyController(model).config["dodge_retreat"] is False
+    retreat = SafetyController(model)
+    assert retreat.config["dodge_retreat"] is True
     assert SafetyController(model, preset="paper").config["dodge_retreat"] is False
     x = np.array([24.0, 10.46, 0.0, 0.0, 0.0, 0.0])
-    plain = SafetyController(model).autonomy(x, GAP)
-    retreat = SafetyController(model, dodge_retreat=True)
-    assert retreat.config["dodge_retreat"] is True
+    plain = SafetyController(model, dodge_retreat=False).autonomy(x, GAP)
     u = retreat.autonomy(x, GAP)
     # The plain dodge only works the main engine (up or down, into a wall); the retreat
     # also fires a side engine to tilt towards the way the circle goes.
     assert plain[1] == 0.0 and abs(u[1]) > 0.5, (plain, u)
+
+
+@pytest.mark.slow
+def test_dodge_retreat_keeps_the_scripted_pilot_out_of_the_gaps_crossing_circle():
+    # Development seed 7 (benchmark cell random-1 / pilot): the spawner sends each circle
+    # at the lander's height, often while it is in the gap, where neither vertical dodge
+    # is free; backing out ahead of the circle avoids most of those crashes.
+    from sasc.bench import safety
+
+    def crashes(column: str) -> int:
+        cell = safety.Cell("random-1", "pilot", column, 10, 7)
+        return sum(e["outcome"].startswith("crash") for e in safety.run_cell(cell)["episodes"])
+
+    with_retreat, without = crashes("shared:sasc"), crashes("shared:no-retreat")
+    assert with_retreat <= 1 and without >= 3, (with_retreat, without)

@@ -299,7 +299,7 @@ impl SafetyCost {
     /// with the model step.
     #[inline]
     /// `v_ref` is the velocity the vx, vy terms pull towards (zero but for
-    /// the stabilising nominal's obstacle dodge, see `sac::dodge_velocity`).
+    /// the stabilising nominal's obstacle dodge, see `sac::plan_dodge`).
     #[allow(clippy::too_many_arguments)]
     pub fn eval_grad_prepared(
         &self,

@@ -161,14 +161,10 @@ impl Dodge {
     }
 }
 
-/// Wanted velocity (vx, vy) that takes the lander at `x` out of the path of
-/// the most imminent obstacle of `ctx` (zero if none threatens).
-pub fn dodge_velocity(x: &State, ctx: &SafetyContext) -> [f64; 2] {
-    plan_dodge(x, ctx, false).velocity(x)
-}
-
-/// The dodge of [`dodge_velocity`] as a plan the feedback follows from any
-/// state (`Dodge::velocity`); `retreat`: [`SacConfig::dodge_retreat`].
+/// The plan that takes the lander at `x` out of the path of the most
+/// imminent obstacle of `ctx`, which the feedback follows from any state
+/// (`Dodge::velocity`: the wanted (vx, vy), zero if none threatens);
+/// `retreat`: [`SacConfig::dodge_retreat`].
 pub fn plan_dodge(x: &State, ctx: &SafetyContext, retreat: bool) -> Dodge {
     let mut best: Option<(f64, Dodge)> = None;
     for c in &ctx.obstacles {
@@ -321,8 +317,9 @@ pub struct SacConfig {
     /// Where the obstacle dodge's shift would end in a static obstacle (a
     /// gap's wall), dodge to the other side of the path if that is free,
     /// else away along the obstacle's path, ahead of it, out of the gap
-    /// (`sac::plan_dodge`). Off by default: it turns crashes into timeouts
-    /// and costs successes (docs/control.md).
+    /// (`sac::plan_dodge`). On by default: a lander in a gap cannot dodge a
+    /// circle coming along it vertically, and backing out turns most of
+    /// those crashes into timeouts (docs/control.md). Off in the paper.
     pub dodge_retreat: bool,
 }
 
@@ -338,7 +335,7 @@ impl Default for SacConfig {
             omega: 0.5,
             nominal: Nominal::Stabilize,
             search_window: 0.1,
-            dodge_retreat: false,
+            dodge_retreat: true,
         }
     }
 }
@@ -928,14 +925,14 @@ mod tests {
         // 2.4 m below the path of a circle 2.1 s away, the ground too near to
         // dodge lower: climbing over it (5 m in ~2 s) would meet it on the way.
         let x = [7.36, 6.64, 0.0, 0.0, 0.0, 0.0];
-        let v = dodge_velocity(&x, &crossing([14.5, 9.0], 3.33));
+        let v = plan_dodge(&x, &crossing([14.5, 9.0], 3.33), false).velocity(&x);
         assert!(v[1] <= 0.0, "no climb into the path: {v:?}");
         // With the ground far below, the same lander steps further down.
-        let v = dodge_velocity(&x, &crossing([14.5, 9.0], 0.0));
+        let v = plan_dodge(&x, &crossing([14.5, 9.0], 0.0), false).velocity(&x);
         assert!(v[1] < 0.0, "{v:?}");
         // Nearly on the path, barred below: over the top, as before.
         let x = [7.36, 8.8, 0.0, 0.0, 0.0, 0.0];
-        let v = dodge_velocity(&x, &crossing([14.5, 9.0], 6.0));
+        let v = plan_dodge(&x, &crossing([14.5, 9.0], 6.0), false).velocity(&x);
         assert!(v[1] > 0.0, "{v:?}");
     }
 
@@ -948,7 +945,7 @@ mod tests {
         ctx.bounds[3] = 13.33;
         ctx.obstacles[0].velocity = [-2.14, 0.0];
         let x = [5.1, 7.9, 0.0, 0.0, 0.0, 0.0];
-        let v = dodge_velocity(&x, &ctx);
+        let v = plan_dodge(&x, &ctx, false).velocity(&x);
         assert!(v[1] <= 0.0, "no climb into the path: {v:?}");
         // On the path, both sides barred: the side with more room (here up:
         // 2.03 m to the top limit against 1.97 m to the ground one), only

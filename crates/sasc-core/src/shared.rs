@@ -58,6 +58,8 @@ impl ControllerConfig {
                 horizon,
                 nominal: Nominal::Hover,
                 search_window: horizon,
+                // The paper's SAC plans no dodge of its own.
+                dodge_retreat: false,
                 ..SacConfig::default()
             },
             cost: SafetyCost {

@@ -24,7 +24,9 @@ def _cmd_safety(args) -> int:
             "choose nothing on them (docs/evaluation.md)",
             file=sys.stderr,
         )
-    cells = safety.matrix(worlds, operators, configs, episodes, args.seed, args.il_policy)
+    cells = safety.matrix(
+        worlds, operators, configs, episodes, args.seed, args.il_policy, args.layout_seed
+    )
     t0 = time.perf_counter()
     data = safety.run_bench(args.out, cells, **run_options(args))
     unavailable = sum("unavailable" in c for c in data["cells"])
@@ -66,6 +68,12 @@ def register(subparsers) -> None:
     )
     p.add_argument("--out", required=True, help="output directory (created or resumed)")
     p.add_argument("--seed", type=int, default=0, help="benchmark seed (development: < 100)")
+    p.add_argument(
+        "--layout-seed",
+        type=int,
+        default=0,
+        help="generator seed of the random-* worlds' layouts",
+    )
     p.add_argument("--executor", choices=("local", "ray"), default="local")
     p.add_argument("--workers", type=_positive_int, default=None, help="local processes (cores)")
     p.add_argument("--address", default=None, help="Ray cluster address (--executor ray)")

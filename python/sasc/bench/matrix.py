@@ -20,12 +20,12 @@ from sasc.operators.base import Operator
 #: Shared-control configurations by name: ``SharedControl(env, **options)``.
 #: "paper" is the paper's method (``preset="paper"``); where ``SharedControl`` does not
 #: take that option yet its cells are reported as unavailable.
-#: "retreat" is the defaults with ``dodge_retreat``, "no-pulse" without
+#: "no-retreat" and "no-pulse" are the defaults without ``dodge_retreat`` and without
 #: ``rescue_pulse`` (docs/control.md); both off the default matrix.
 CONFIGS: dict[str, SharedControlOptions] = {
     "sasc": {},
     "paper": {"preset": "paper"},
-    "retreat": {"dodge_retreat": True},
+    "no-retreat": {"dodge_retreat": False},
     "no-pulse": {"rescue_pulse": False},
 }
 #: The configurations ``sasc bench safety`` flies when ``--configs`` is not given.
@@ -46,14 +46,17 @@ class World:
             ``layout_name`` where the env has no default of its own).
         finish_task: Whether the task is crossing a finish line (the simulated
             population flies only those).
+        seeded: Whether ``make`` takes the layout generator's seed
+            (``make(layout_seed)``; the random layouts).
     """
 
-    make: Callable[[], gym.Env]
+    make: Callable[..., gym.Env]
     pilot: Callable[[gym.Env], Any]
     max_time_s: float
     model_key: str | None = None
     finish_task: bool = True
     needs: tuple[str, ...] = field(default=())
+    seeded: bool = False
 
 
 def _sasc_env(key: str) -> Callable[[], gym.Env]:
@@ -65,14 +68,14 @@ def _sasc_env(key: str) -> Callable[[], gym.Env]:
     return make
 
 
-def _random_env(index: int) -> Callable[[], gym.Env]:
-    def make() -> gym.Env:
+def _random_env(index: int) -> Callable[..., gym.Env]:
+    def make(layout_seed: int = 0) -> gym.Env:
         from sasc.envs import LanderEnv
         from sasc.envs.random_layouts import random_layout
 
-        # The layouts are generated from a fixed development seed (0); the benchmark's
-        # seed draws the episodes on them.
-        return LanderEnv(random_layout(0, index))
+        # The layouts come from the generator seed `layout_seed` (0 unless
+        # `--layout-seed` says otherwise); the benchmark's seed draws the episodes.
+        return LanderEnv(random_layout(layout_seed, index))
 
     return make
 
@@ -129,7 +132,10 @@ WORLDS: dict[str, World] = {
     "moving": World(_sasc_env("moving"), _scripted, 40.0),
     "passage": World(_sasc_env("passage"), _scripted, 40.0),
     # SharedControl's default for these: the rapier lander's model of the passage.
-    **{f"random-{i}": World(_random_env(i), _scripted, 40.0, "passage") for i in range(3)},
+    **{
+        f"random-{i}": World(_random_env(i), _scripted, 40.0, "passage", seeded=True)
+        for i in range(3)
+    },
     **{
         f"box2d-{k}": World(_box2d_env(k), _box2d_pilot, 30.0, needs=("Box2D",))
         for k in ("open", "moving", "gap")

@@ -61,8 +61,10 @@ def markdown_table(data: dict[str, Any]) -> str:
             )
         lines.append(f"| {r} | " + " | ".join(entries) + " |")
     s = data.get("settings", {})
+    layouts = f", random layouts of seed {s['layout_seed']}" if s.get("layout_seed") else ""
     head = (
-        f"Safety benchmark, seed {s.get('seed')}, {s.get('episodes')} episodes per cell. "
+        f"Safety benchmark, seed {s.get('seed')}, {s.get('episodes')} episodes per cell"
+        f"{layouts}. "
         "Entries: success / crash / timeout; shared: intervention share, crash attribution "
         "m(issed) / a(utonomy failed) / x (mixed) over the last 0.5 s before contact.\n\n"
     )

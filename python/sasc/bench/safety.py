@@ -52,6 +52,8 @@ class Cell:
     episodes: int
     seed: int
     il_policy: str | None = None
+    #: Generator seed of the random layouts (``sasc.envs.random_layouts``).
+    layout_seed: int = 0
 
     @property
     def key(self) -> str:
@@ -88,7 +90,7 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     if missing:
         return {**base, "unavailable": missing}
     options = {"il_policy": cell.il_policy}
-    env = world.make()
+    env = world.make(cell.layout_seed) if world.seeded else world.make()
     if world.model_key is not None:
         inner: Any = env.unwrapped  # any world's env; SharedControl reads layout_name
         inner.layout_name = world.model_key
@@ -134,8 +136,12 @@ def matrix(
     episodes: int,
     seed: int,
     il_policy: str | None = None,
+    layout_seed: int = 0,
 ) -> list[Cell]:
-    """The cells of a benchmark: every world x operator x column that applies."""
+    """The cells of a benchmark: every world x operator x column that applies.
+
+    ``layout_seed`` is the generator seed of the ``random-*`` worlds' layouts.
+    """
     for name, given, known in (
         ("worlds", worlds, WORLDS),
         ("operators", operators, OPERATORS),
@@ -146,8 +152,9 @@ def matrix(
             raise InvalidArgumentError(f"{name}: unknown {bad}; expected some of {list(known)}")
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise InvalidArgumentError(f"episodes must be a positive integer, got {episodes!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise InvalidArgumentError(f"seed must be a non-negative integer, got {seed!r}")
+    for name, v in (("seed", seed), ("layout_seed", layout_seed)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+            raise InvalidArgumentError(f"{name} must be a non-negative integer, got {v!r}")
     options = {"il_policy": il_policy}
     cells = []
     for w in worlds:
@@ -159,7 +166,7 @@ def matrix(
             for col in columns(configs):
                 if col == ALONE and op in SHARED_ONLY:
                     continue
-                cells.append(Cell(w, op, col, episodes, seed, il_policy))
+                cells.append(Cell(w, op, col, episodes, seed, il_policy, layout_seed))
     return cells
 
 
@@ -233,6 +240,7 @@ def run_bench(
     data["settings"] = {
         "seed": cells[0].seed if cells else None,
         "episodes": cells[0].episodes if cells else None,
+        "layout_seed": cells[0].layout_seed if cells else None,
         "n_cells": len(cells),
     }
     _atomic_json(out / "results.json", data)
