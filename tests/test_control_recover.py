@@ -214,6 +214,31 @@ def test_rescue_pulse_is_on_by_default_and_off_in_the_paper_preset():
     assert SafetyController(m, rescue_pulse=False).config["rescue_pulse"] is False
 
 
+def test_an_upright_hull_gets_a_side_pulse_only_when_it_is_certified():
+    # Development seed 8, random-1 / adversarial: upright (0.02 rad), drifting at
+    # 0.4 m/s towards the gap's lower wall, a circle coming along the gap at 3.6 m/s;
+    # the adversary pushes on. The backup's own commands and SAC's cannot recover, a
+    # full side pulse the way the backup turns can: on an upright hull it is taken
+    # because the check certifies it (an uncertified pulse is taken on a tilted hull only).
+    ctx = {
+        "ground_y": 1.0,
+        "bounds": np.array([0.0, 40.0, 0.0, 20.0]),
+        "obstacles": np.array(
+            [
+                [24.009, 2.8564, 5.6999, 0.0, 0.0],
+                [24.009, 16.4844, 4.1266, 0.0, 0.0],
+                [27.4795, 7.9889, 1.3748, -3.6375, 0.0],
+            ]
+        ),
+    }
+    x = np.array([16.6344, 5.0069, -0.0188, 0.3945, 0.1767, -0.1842])
+    model = default_model("passage")
+    d = SafetyController(model).decide(x, ctx, [-1.0, 1.0])
+    assert d["mode"] == "replaced" and abs(d["u"][1]) == 1.0, d
+    without = SafetyController(model, rescue_pulse=False).decide(x, ctx, [-1.0, 1.0])
+    assert without["mode"] == "replaced" and without["u"][1] == 0.0, without
+
+
 @pytest.mark.slow
 def test_rescue_pulse_beats_the_adversary_in_the_box2d_gap(monkeypatch):
     # Development seed 7 (benchmark cell box2d-gap / adversarial): the rescue's small

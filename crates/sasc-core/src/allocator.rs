@@ -617,11 +617,12 @@ impl OnUnsafe {
 pub struct Allocator {
     pub on_disagree: OnDisagree,
     pub on_unsafe: OnUnsafe,
-    /// With the certified rescue and a tilted hull, two more candidates
-    /// after the backup's: its main command, and full main, each with a full
-    /// side command the way the backup turns (its small attitude corrections
-    /// fall inside the side engine's dead zone, so a hull an operator has
-    /// tilted stays tilted and drifts; docs/control.md).
+    /// With the certified rescue, two more candidates after the backup's:
+    /// its main command, and full main, each with a full side command the
+    /// way the backup turns (its small attitude corrections fall inside the
+    /// side engine's dead zone, so a hull an operator has tilted stays tilted
+    /// and drifts; docs/control.md). On a nearly upright hull they are taken
+    /// only when certified.
     pub rescue_pulse: bool,
 }
 

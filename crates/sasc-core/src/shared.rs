@@ -18,10 +18,11 @@ pub const PRESETS: [&str; 2] = ["default", "paper"];
 /// surface (m). The paper calls it "empirically chosen" without a value;
 /// 1.5 m is the value sasc used before the hull predicate.
 pub const PAPER_OBSTACLE_DISTANCE: f64 = 1.5;
-/// `rescue_pulse` adds its full side pulses only on a hull tilted more than
-/// this (rad). Offered on every rescue before `recover_tilt` refused to
-/// certify spins, they spun the autonomy's own flight (docs/control.md,
-/// `rescue_pulse`).
+/// On a hull tilted more than this (rad) a `rescue_pulse` pulse may be
+/// applied uncertified, as the candidate whose predicted contact comes
+/// latest; on a straighter hull only when the check certifies it. Taken
+/// uncertified on any hull, the pulses spun the autonomy's own flight
+/// (docs/control.md, `rescue_pulse`).
 const PULSE_TILT: f64 = 0.05;
 
 /// Every option of a [`SharedController`], as one value.
@@ -282,10 +283,10 @@ impl SharedController {
 
     /// [`OnUnsafe::Certified`]: of SAC's action `u_sac`, the backup's own
     /// command at `x` and the backup's side command with full main thrust
-    /// (and with `rescue_pulse`, on a hull tilted more than PULSE_TILT, the
-    /// two with a full side command the way the backup turns), the first the
-    /// recoverability check certifies, else the one whose predicted first
-    /// contact comes latest (ties: the earlier candidate).
+    /// (and with `rescue_pulse` the two with a full side command the way the
+    /// backup turns), the first the recoverability check certifies, else the
+    /// one whose predicted first contact comes latest (ties: the earlier
+    /// candidate; the pulses only on a hull tilted more than PULSE_TILT).
     fn rescue(&mut self, x: &State, ctx: &SafetyContext, u_sac: &Action) -> Action {
         let Some((_, k_sac)) = self.recover_contact(x, ctx, u_sac) else {
             return *u_sac;
@@ -297,19 +298,21 @@ impl SharedController {
             [0.0; 2],
             [0.0; 2],
         ];
+        let tilted = x[2].abs() > PULSE_TILT;
         let mut n = 2;
-        if self.allocator.rescue_pulse && x[2].abs() > PULSE_TILT {
-            // Only then: the unsaturated feedback is one more evaluation.
+        if self.allocator.rescue_pulse {
+            // The unsaturated feedback is one more evaluation.
             let turn = self.sac.feedback(x)[1].signum();
             candidates[2] = self.sac.action_of(&[fb[0], turn]);
             candidates[3] = self.sac.action_of(&[1.0, turn]);
             n = 4;
         }
         let mut best = (*u_sac, k_sac);
-        for u in candidates.into_iter().take(n) {
+        for (i, u) in candidates.into_iter().take(n).enumerate() {
             match self.recover_contact(x, ctx, &u) {
                 None => return u,
-                Some((_, k)) if k > best.1 => best = (u, k),
+                // On an upright hull a pulse is taken only when certified.
+                Some((_, k)) if k > best.1 && (i < 2 || tilted) => best = (u, k),
                 _ => {}
             }
         }
