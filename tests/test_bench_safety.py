@@ -92,6 +92,17 @@ def test_cli(tmp_path):
     assert "random layouts of seed 2" in (out / "table.md").read_text()
 
 
+def test_cli_warns_on_a_reporting_seed_or_layout_seed(tmp_path, monkeypatch, capsys):
+    # Nothing is flown: the warning comes before the run.
+    monkeypatch.setattr(safety, "run_bench", lambda out, cells, **kw: {"cells": []})
+    base = ["bench", "safety", "--out", str(tmp_path), "--worlds", "random-0",
+            "--operators", "pilot", "--no-progress"]  # fmt: skip
+    assert main(base) == 0
+    assert "reporting seed" not in capsys.readouterr().err
+    assert main([*base, "--layout-seed", "101"]) == 0
+    assert "layout seed 101 is a reporting seed" in capsys.readouterr().err
+
+
 def _cell(world, operator, column, n, crash, success, attribution=(0, 0, 0)):
     return {
         "cell": {"world": world, "operator": operator, "column": column},

@@ -18,12 +18,13 @@ def _cmd_safety(args) -> int:
     operators = args.operators or list(safety.QUICK_OPERATORS if quick else OPERATORS)
     configs = args.configs or list(DEFAULT_CONFIGS)
     episodes = args.episodes or (safety.QUICK_EPISODES if quick else safety.DEFAULT_EPISODES)
-    if is_reporting(args.seed):
-        print(
-            f"sasc bench safety: seed {args.seed} is a reporting seed: report its figures, "
-            "choose nothing on them (docs/evaluation.md)",
-            file=sys.stderr,
-        )
+    for name, seed in (("seed", args.seed), ("layout seed", args.layout_seed)):
+        if is_reporting(seed):
+            print(
+                f"sasc bench safety: {name} {seed} is a reporting seed: report its figures, "
+                "choose nothing on them (docs/evaluation.md)",
+                file=sys.stderr,
+            )
     cells = safety.matrix(
         worlds, operators, configs, episodes, args.seed, args.il_policy, args.layout_seed
     )
