@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from bench_cells import cell_crashes
 from sasc._sasc import SafetyController
 from sasc.control.models import default_model
 
@@ -36,11 +37,9 @@ def test_dodge_retreat_keeps_the_scripted_pilot_out_of_the_gaps_crossing_circle(
     # Development seed 7 (benchmark cell random-1 / pilot): the spawner sends each circle
     # at the lander's height, often while it is in the gap, where neither vertical dodge
     # is free; backing out ahead of the circle avoids most of those crashes.
-    from sasc.bench import safety
 
     def crashes(column: str) -> int:
-        cell = safety.Cell("random-1", "pilot", column, 10, 7)
-        return sum(e["outcome"].startswith("crash") for e in safety.run_cell(cell)["episodes"])
+        return cell_crashes("random-1", "pilot", column, 10, 7)
 
     with_retreat, without = crashes("shared:sasc"), crashes("shared:no-retreat")
     assert with_retreat <= 1 and without >= 3, (with_retreat, without)

@@ -6,21 +6,18 @@ differs from the shipped file (docs/control.md, "State adapters"), so it is not 
 
 from __future__ import annotations
 
-import importlib.util
-
 import numpy as np
 import pytest
 from sasc.control.models import ENV_IDS, default_model, fit_default
 
-NEEDS_BOX2D = {"box2d-obstacle"}
 REPRODUCED = sorted(set(ENV_IDS) - {"box2d"})
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", REPRODUCED)
 def test_a_refit_reproduces_the_shipped_model(name):
-    if name in NEEDS_BOX2D and importlib.util.find_spec("Box2D") is None:
-        pytest.skip("needs Box2D")
+    if name == "box2d-obstacle":
+        pytest.importorskip("Box2D")
     shipped, refit = default_model(name), fit_default(name)
     same = (refit.input, refit.dt, refit.n_samples)
     assert same == (shipped.input, shipped.dt, shipped.n_samples)

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from bench_cells import cell_crashes
 from sasc import InvalidArgumentError
 from sasc._sasc import SafetyController
 from sasc.control import default_model
@@ -200,8 +201,7 @@ def test_the_certified_rescue_keeps_the_noisy_pilot_off_the_box2d_gap_circles(mo
 
     def crashes(config: dict) -> int:
         monkeypatch.setitem(safety.CONFIGS, "sasc", config)
-        cell = safety.Cell("box2d-gap", "noisy", "shared:sasc", 12, 7)
-        return sum(e["outcome"].startswith("crash") for e in safety.run_cell(cell)["episodes"])
+        return cell_crashes("box2d-gap", "noisy", "shared:sasc", 12, 7)
 
     assert crashes({}) <= 1
     assert crashes({"on_unsafe": "autonomy", "recover_feasible": False}) >= 3
@@ -246,11 +246,9 @@ def test_rescue_pulse_beats_the_adversary_in_the_box2d_gap(monkeypatch):
     # the lander against the lower circle; with full side pulses among the candidates
     # of a tilted hull it rarely does (docs/control.md, `rescue_pulse`).
     pytest.importorskip("Box2D")
-    from sasc.bench import safety
 
     def crashes(column: str) -> int:
-        cell = safety.Cell("box2d-gap", "adversarial", column, 10, 7)
-        return sum(e["outcome"].startswith("crash") for e in safety.run_cell(cell)["episodes"])
+        return cell_crashes("box2d-gap", "adversarial", column, 10, 7)
 
     with_pulse, without = crashes("shared:sasc"), crashes("shared:no-pulse")
     assert with_pulse <= 1 and without >= 2, (with_pulse, without)

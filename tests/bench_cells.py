@@ -1,0 +1,11 @@
+"""Flying one benchmark cell for a test (the closed-loop safety tests share it)."""
+
+from __future__ import annotations
+
+from sasc.bench import safety
+
+
+def cell_crashes(world: str, operator: str, column: str, episodes: int, seed: int) -> int:
+    """Episodes of the cell that end in contact (hull or leg, as the world counts it)."""
+    cell = safety.Cell(world, operator, column, episodes, seed)
+    return sum(e["outcome"].startswith("crash") for e in safety.run_cell(cell)["episodes"])
