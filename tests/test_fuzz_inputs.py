@@ -34,7 +34,9 @@ OPEN = json.loads(_sasc.preset_layout("open"))
 PASSAGE = json.loads(_sasc.preset_layout("passage"))
 
 any_float = st.floats(allow_nan=True, allow_infinity=True, width=64)
-ordinary = st.floats(-1.5, 1.5)
+# width=32: every value is exact in both float32 and float64 arrays (hypothesis refuses
+# elements a float32 array would round).
+ordinary = st.floats(-1.5, 1.5, width=32)
 
 actions = st.one_of(
     hnp.arrays(st.sampled_from([np.float32, np.float64]), 2, elements=ordinary),

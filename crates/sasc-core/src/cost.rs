@@ -55,6 +55,12 @@ pub struct SafetyCost {
     pub ground_speed_scale: f64,
     /// World-edge barrier length scale (m); 0 disables the edge barriers.
     pub edge_scale: f64,
+    /// Top-edge barrier length scale (m); 0 disables it. Wider than the
+    /// side edges': in a low world (Box2D's, 10 m between ground and top)
+    /// the 4 m barrier stopped a dodge over a crossing circle halfway, in
+    /// its path; at 6 m the lander keeps lower and passes under it
+    /// (docs/control.md, `top_scale`).
+    pub top_scale: f64,
     /// Radius of the body around its centre of mass (m), subtracted from
     /// obstacle and edge clearances.
     pub body_radius: f64,
@@ -197,6 +203,7 @@ impl Default for SafetyCost {
             ground_scale: 1.5,
             ground_speed_scale: GROUND_SPEED_SCALE,
             edge_scale: 4.0,
+            top_scale: 6.0,
             body_radius: 0.6,
             ground_margin: 0.6,
             min_clearance: 0.1,
@@ -219,6 +226,7 @@ impl SafetyCost {
             ("ground_scale", self.ground_scale),
             ("ground_speed_scale", self.ground_speed_scale),
             ("edge_scale", self.edge_scale),
+            ("top_scale", self.top_scale),
             ("body_radius", self.body_radius),
             ("ground_margin", self.ground_margin),
         ];
@@ -378,16 +386,18 @@ impl SafetyCost {
             // The barrier is proportional to s^order in both of its regimes.
             grad[4] -= self.ground_speed_scale * self.order as f64 * v / gs;
         }
+        let [x_min, x_max, _, y_max] = ctx.bounds;
+        let r = self.body_radius;
         if self.edge_scale > 0.0 {
-            let [x_min, x_max, _, y_max] = ctx.bounds;
-            let r = self.body_radius;
             let (v, dv) = self.barrier(x[0] - x_min - r, self.edge_scale);
             l += v;
             grad[0] += dv;
             let (v, dv) = self.barrier(x_max - x[0] - r, self.edge_scale);
             l += v;
             grad[0] -= dv;
-            let (v, dv) = self.barrier(y_max - x[1] - r, self.edge_scale);
+        }
+        if self.top_scale > 0.0 {
+            let (v, dv) = self.barrier(y_max - x[1] - r, self.top_scale);
             l += v;
             grad[1] -= dv;
         }
@@ -467,5 +477,30 @@ mod tests {
         );
         let low = c.eval(&[-5.0, 1.0, 0.0, 0.0, 0.0, 0.0], 0.0, &cx);
         assert!(low > far);
+    }
+
+    #[test]
+    fn top_edge_has_its_own_scale() {
+        // 5 m below the top, 100 m from either side: the top barrier acts
+        // with the top scale (the side ones are ~1e-11), and 0 switches
+        // only it off.
+        let cx = SafetyContext {
+            obstacles: vec![],
+            bounds: [-100.0, 100.0, 0.0, 15.0],
+            ..ctx()
+        };
+        let x = [0.0, 10.0, 0.0, 0.0, 0.0, 0.0];
+        let mut c = SafetyCost {
+            ground_scale: 0.0,
+            ..SafetyCost::default()
+        };
+        let top = (6.0 / (15.0 - 10.0 - c.body_radius)).powi(8);
+        assert!((c.eval(&x, 0.0, &cx) - top).abs() < 1e-9);
+        c.top_scale = 0.0;
+        assert!(c.eval(&x, 0.0, &cx) < 1e-9);
+        c.edge_scale = 0.0;
+        assert_eq!(c.eval(&x, 0.0, &cx), 0.0);
+        c.top_scale = 6.0;
+        assert!((c.eval(&x, 0.0, &cx) - top).abs() < 1e-12);
     }
 }

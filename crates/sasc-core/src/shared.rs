@@ -73,6 +73,7 @@ impl ControllerConfig {
                 ground_scale: 0.0,
                 ground_speed_scale: 0.0,
                 edge_scale: 0.0,
+                top_scale: 0.0,
                 hull: false,
                 ..SafetyCost::default()
             },

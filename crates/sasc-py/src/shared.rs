@@ -37,8 +37,8 @@ fn build(
 ///     **config: SAC (horizon, gamma, r, beta, max_duration, backtracks, omega,
 ///         nominal = "zero" | "hover" | "operator" | "stabilize"), cost (w_theta, w_vx, w_vy,
 ///         w_omega, barrier_weight, order, obstacle_scale, ground_scale,
-///         obstacle_speed_scale, ground_speed_scale, edge_scale, body_radius, ground_margin,
-///         min_clearance, hull: bool),
+///         obstacle_speed_scale, ground_speed_scale, edge_scale, top_scale, body_radius,
+///         ground_margin, min_clearance, hull: bool),
 ///         unsafe predicate (obstacle_distance, obstacle_clearance,
 ///         ground_distance, edge_distance, tilt, edge_tilt: number or None;
 ///         edge_tilt_distance in m; lookahead,

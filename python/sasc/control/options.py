@@ -53,6 +53,7 @@ class ControllerOptions(TypedDict, total=False):
     ground_scale: float
     ground_speed_scale: float
     edge_scale: float
+    top_scale: float
     body_radius: float
     ground_margin: float
     min_clearance: float
