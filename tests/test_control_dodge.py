@@ -43,3 +43,24 @@ def test_dodge_retreat_keeps_the_scripted_pilot_out_of_the_gaps_crossing_circle(
 
     with_retreat, without = crashes("shared:sasc"), crashes("shared:no-retreat")
     assert with_retreat <= 1 and without >= 3, (with_retreat, without)
+
+
+def test_dodge_standoff_is_on_by_default_off_in_the_paper():
+    model = default_model("passage")
+    assert SafetyController(model).config["dodge_standoff"] == 0.5
+    assert SafetyController(model, preset="paper").config["dodge_standoff"] == 0.0
+    with pytest.raises(ValueError, match="dodge_standoff"):
+        SafetyController(model, dodge_standoff=float("nan"))
+
+
+@pytest.mark.slow
+def test_dodge_standoff_keeps_the_adversary_off_the_gaps_lower_wall():
+    # Development seed 5 (benchmark cell random-1 / adversarial): pushed onto the gap's
+    # lower wall, a lander whose backup only braked sank along its flank into it; moving
+    # straight off the wall the rescue is certified.
+
+    def crashes(column: str) -> int:
+        return cell_crashes("random-1", "adversarial", column, 10, 5)
+
+    with_standoff, without = crashes("shared:sasc"), crashes("shared:no-standoff")
+    assert with_standoff <= 1 and without >= 3, (with_standoff, without)

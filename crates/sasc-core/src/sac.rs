@@ -262,6 +262,36 @@ pub fn plan_dodge(x: &State, ctx: &SafetyContext, retreat: bool) -> Dodge {
     best.map_or(Dodge::default(), |(_, d)| d)
 }
 
+/// Speed (m/s) at which [`plan_standoff`] moves a lander off a static obstacle.
+const STANDOFF_SPEED: f64 = 1.0;
+
+/// Where the lander's outline at `x` is closer than `standoff` (m) to a
+/// static obstacle of `ctx`: a plan straight away from the nearest one's
+/// centre until the clearance is `standoff` again (None if none is that
+/// close, or `standoff` is 0).
+pub fn plan_standoff(x: &State, ctx: &SafetyContext, standoff: f64) -> Option<Dodge> {
+    if standoff <= 0.0 {
+        return None;
+    }
+    let pose = [x[0], x[1], x[2]];
+    let mut best: Option<(f64, &crate::scene::Circle)> = None;
+    for c in ctx.obstacles.iter().filter(|c| !c.is_moving()) {
+        let (d, _) = crate::cost::hull_clearance(pose, c, 0.0);
+        if d < standoff && best.is_none_or(|(b, _)| d < b) {
+            best = Some((d, c));
+        }
+    }
+    let (d, c) = best?;
+    let p = [x[0] - c.center[0], x[1] - c.center[1]];
+    let len = p[0].hypot(p[1]).max(1e-9);
+    let n = [p[0] / len, p[1] / len];
+    Some(Dodge {
+        n,
+        speed: STANDOFF_SPEED,
+        end: x[0] * n[0] + x[1] * n[1] + (standoff - d),
+    })
+}
+
 impl Nominal {
     /// Parses `"zero"`, `"hover"`, `"operator"` or `"stabilize"`.
     pub fn parse(s: &str) -> Result<Self> {
@@ -321,6 +351,13 @@ pub struct SacConfig {
     /// circle coming along it vertically, and backing out turns most of
     /// those crashes into timeouts (docs/control.md). Off in the paper.
     pub dodge_retreat: bool,
+    /// Hull clearance (m) a lander keeps from a static obstacle when no
+    /// moving one is to be dodged: closer, the backup of the recoverability
+    /// check and of the rescue moves it straight away from that obstacle
+    /// (`sac::plan_standoff`; SAC's nominal keeps the dodge alone); 0: off
+    /// (the paper). Without it the backup only braked, so a lander drifting onto
+    /// a gap's wall had no certified rescue (docs/control.md).
+    pub dodge_standoff: f64,
 }
 
 impl Default for SacConfig {
@@ -336,6 +373,7 @@ impl Default for SacConfig {
             nominal: Nominal::Stabilize,
             search_window: 0.1,
             dodge_retreat: true,
+            dodge_standoff: 0.5,
         }
     }
 }
@@ -372,6 +410,13 @@ impl SacConfig {
                 "omega",
                 "a value in (0, 1)",
                 self.omega.to_string(),
+            ));
+        }
+        if !(self.dodge_standoff.is_finite() && (0.0..=5.0).contains(&self.dodge_standoff)) {
+            return Err(SascError::arg(
+                "dodge_standoff",
+                "a finite value in [0, 5] m",
+                self.dodge_standoff.to_string(),
             ));
         }
         // NaN here used to reach the time search and blame something else.
@@ -612,6 +657,20 @@ impl Sac {
         ];
         self.dodge = plan_dodge(x, ctx, self.cfg.dodge_retreat);
         self.dodge_now = self.dodge.velocity(x);
+    }
+
+    /// After [`Self::prepare_feedback`] at `x`: where no moving obstacle is
+    /// to be dodged, the backup's [`plan_standoff`] off a near static one.
+    /// For the recoverability check and the rescue only; SAC's own nominal
+    /// keeps the dodge alone: its fractional side commands, below the side
+    /// engine's dead zone once applied, predicted a standoff the lander
+    /// never flew, and it stopped pushing off the obstacle itself.
+    pub fn prepare_standoff(&mut self, x: &State, ctx: &SafetyContext) {
+        if self.dodge.speed == 0.0 {
+            if let Some(d) = plan_standoff(x, ctx, self.cfg.dodge_standoff) {
+                self.dodge = d;
+            }
+        }
     }
 
     /// The stabilising feedback at `x` with the gains of the last
@@ -1026,6 +1085,31 @@ mod tests {
         // Nothing threatening: no dodge anywhere.
         let none = plan_dodge(&x, &crossing([-16.8, 9.0], 0.0), false);
         assert_eq!(none.velocity(&[3.0, 4.0, 0.0, 0.0, 0.0, 0.0]), [0.0, 0.0]);
+    }
+
+    #[test]
+    fn standoff_moves_a_lander_straight_off_a_near_static_obstacle() {
+        // The lower wall of the random layout `random-1` (centre (24, 2.86),
+        // r 5.7) with the lander 1.4 m above the ground, 0.3 m from it.
+        let mut ctx = crossing([40.0, 2.3], 1.0);
+        ctx.obstacles.push(Circle {
+            center: [24.0, 2.86],
+            radius: 5.7,
+            velocity: [0.0, 0.0],
+        });
+        let x = [17.1, 2.4, 0.0, 0.0, 0.0, 0.0];
+        let (d, _) = crate::cost::hull_clearance([x[0], x[1], x[2]], &ctx.obstacles[1], 0.0);
+        assert!(d > 0.0 && d < 0.5, "{d}");
+        let v = plan_standoff(&x, &ctx, 0.5).expect("near").velocity(&x);
+        // Away from the centre, braking over the last DODGE_BRAKE s.
+        let speed = ((0.5 - d) / DODGE_BRAKE).min(STANDOFF_SPEED);
+        assert!((v[0].hypot(v[1]) - speed).abs() < 1e-9, "{v:?}");
+        assert!(v[0] < 0.0 && v[1].abs() < 0.1 * v[0].abs(), "{v:?}");
+        // Off, or far enough: no plan; the moving circle never counts.
+        assert!(plan_standoff(&x, &ctx, 0.0).is_none());
+        assert!(plan_standoff(&x, &ctx, d - 0.01).is_none());
+        let far = [12.0, 2.4, 0.0, 0.0, 0.0, 0.0];
+        assert!(plan_standoff(&far, &ctx, 0.5).is_none());
     }
 
     /// The AVX2 build of a decision equals the baseline build bit for bit.

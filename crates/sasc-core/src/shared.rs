@@ -61,6 +61,7 @@ impl ControllerConfig {
                 search_window: horizon,
                 // The paper's SAC plans no dodge of its own.
                 dodge_retreat: false,
+                dodge_standoff: 0.0,
                 ..SacConfig::default()
             },
             cost: SafetyCost {
@@ -182,11 +183,11 @@ impl SharedController {
         let certified = self.allocator.on_unsafe == OnUnsafe::Certified;
         // The backup flies in the check (state still safe) and in the rescue;
         // prepare it only when one of them will run.
-        if recover
-            && (verdict.is_none() || certified)
-            && self.sac.config().nominal != Nominal::Stabilize
-        {
-            self.sac.prepare_feedback(x, ctx);
+        if recover && (verdict.is_none() || certified) {
+            if self.sac.config().nominal != Nominal::Stabilize {
+                self.sac.prepare_feedback(x, ctx);
+            }
+            self.sac.prepare_standoff(x, ctx);
         }
         if verdict.is_none() && recover {
             // Certify what would be applied if the state were safe (u_h, or

@@ -20,13 +20,14 @@ from sasc.operators.base import Operator
 #: Shared-control configurations by name: ``SharedControl(env, **options)``.
 #: "paper" is the paper's method (``preset="paper"``); where ``SharedControl`` does not
 #: take that option yet its cells are reported as unavailable.
-#: "no-retreat" and "no-pulse" are the defaults without ``dodge_retreat`` and without
-#: ``rescue_pulse`` (docs/control.md); both off the default matrix.
+#: "no-retreat", "no-pulse" and "no-standoff" are the defaults without ``dodge_retreat``,
+#: ``rescue_pulse`` and ``dodge_standoff`` (docs/control.md); all off the default matrix.
 CONFIGS: dict[str, SharedControlOptions] = {
     "sasc": {},
     "paper": {"preset": "paper"},
     "no-retreat": {"dodge_retreat": False},
     "no-pulse": {"rescue_pulse": False},
+    "no-standoff": {"dodge_standoff": 0.0},
 }
 #: The configurations ``sasc bench safety`` flies when ``--configs`` is not given.
 DEFAULT_CONFIGS = ("sasc", "paper")

@@ -41,6 +41,7 @@ class ControllerOptions(TypedDict, total=False):
     nominal: Nominal
     search_window: float
     dodge_retreat: bool
+    dodge_standoff: float
     # safety-only cost
     w_theta: float
     w_vx: float
