@@ -9,3 +9,14 @@ def cell_crashes(world: str, operator: str, column: str, episodes: int, seed: in
     """Episodes of the cell that end in contact (hull or leg, as the world counts it)."""
     cell = safety.Cell(world, operator, column, episodes, seed)
     return sum(e["outcome"].startswith("crash") for e in safety.run_cell(cell)["episodes"])
+
+
+def crashes_with_and_without(
+    world: str, operator: str, without: str, seed: int, episodes: int = 10
+) -> tuple[int, int]:
+    """Crashes of the cell under the defaults (``shared:sasc``) and under the
+    configuration ``without`` (a key of ``sasc.bench.CONFIGS``)."""
+    return (
+        cell_crashes(world, operator, "shared:sasc", episodes, seed),
+        cell_crashes(world, operator, f"shared:{without}", episodes, seed),
+    )

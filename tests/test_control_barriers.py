@@ -4,7 +4,7 @@ a low world."""
 from __future__ import annotations
 
 import pytest
-from bench_cells import cell_crashes
+from bench_cells import crashes_with_and_without
 from sasc._sasc import SafetyController
 from sasc.bench import CONFIGS
 from sasc.control.models import default_model
@@ -25,9 +25,5 @@ def test_top_barrier_keeps_the_autonomy_under_a_crossing_circle_in_a_low_world(m
     # alone: with the sides' 4 m at the top the climb over a circle crossing at the
     # lander's height stops halfway, in its path; with 6 m the lander passes under it.
     monkeypatch.setitem(CONFIGS, "top-4", {"top_scale": 4.0})
-
-    def crashes(column: str) -> int:
-        return cell_crashes("box2d-moving", "autonomy", column, 10, 11)
-
-    wide, narrow = crashes("shared:sasc"), crashes("shared:top-4")
+    wide, narrow = crashes_with_and_without("box2d-moving", "autonomy", "top-4", 11)
     assert wide <= 1 and narrow >= 3, (wide, narrow)

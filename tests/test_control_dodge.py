@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from bench_cells import cell_crashes
+from bench_cells import crashes_with_and_without
 from sasc._sasc import SafetyController
 from sasc.control.models import default_model
 
@@ -37,11 +37,7 @@ def test_dodge_retreat_keeps_the_scripted_pilot_out_of_the_gaps_crossing_circle(
     # Development seed 7 (benchmark cell random-1 / pilot): the spawner sends each circle
     # at the lander's height, often while it is in the gap, where neither vertical dodge
     # is free; backing out ahead of the circle avoids most of those crashes.
-
-    def crashes(column: str) -> int:
-        return cell_crashes("random-1", "pilot", column, 10, 7)
-
-    with_retreat, without = crashes("shared:sasc"), crashes("shared:no-retreat")
+    with_retreat, without = crashes_with_and_without("random-1", "pilot", "no-retreat", 7)
     assert with_retreat <= 1 and without >= 3, (with_retreat, without)
 
 
@@ -58,9 +54,5 @@ def test_dodge_standoff_keeps_the_adversary_off_the_gaps_lower_wall():
     # Development seed 5 (benchmark cell random-1 / adversarial): pushed onto the gap's
     # lower wall, a lander whose backup only braked sank along its flank into it; moving
     # straight off the wall the rescue is certified.
-
-    def crashes(column: str) -> int:
-        return cell_crashes("random-1", "adversarial", column, 10, 5)
-
-    with_standoff, without = crashes("shared:sasc"), crashes("shared:no-standoff")
+    with_standoff, without = crashes_with_and_without("random-1", "adversarial", "no-standoff", 5)
     assert with_standoff <= 1 and without >= 3, (with_standoff, without)
