@@ -412,13 +412,13 @@ impl SacConfig {
                 self.omega.to_string(),
             ));
         }
-        if !(self.dodge_standoff.is_finite() && (0.0..=5.0).contains(&self.dodge_standoff)) {
-            return Err(SascError::arg(
-                "dodge_standoff",
-                "a finite value in [0, 5] m",
-                self.dodge_standoff.to_string(),
-            ));
-        }
+        crate::limits::ensure_range(
+            "dodge_standoff",
+            self.dodge_standoff,
+            0.0,
+            crate::limits::MAX_COORD,
+            " m",
+        )?;
         // NaN here used to reach the time search and blame something else.
         if !(self.search_window.is_finite() && self.search_window >= 0.0) {
             return Err(SascError::arg(
