@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from bench_cells import cell_crashes
+from bench_cells import cell_crashes, crashes_with_and_without
 from sasc import InvalidArgumentError
 from sasc._sasc import SafetyController
 from sasc.control import default_model
@@ -246,9 +246,5 @@ def test_rescue_pulse_beats_the_adversary_in_the_box2d_gap(monkeypatch):
     # the lander against the lower circle; with full side pulses among the candidates
     # of a tilted hull it rarely does (docs/control.md, `rescue_pulse`).
     pytest.importorskip("Box2D")
-
-    def crashes(column: str) -> int:
-        return cell_crashes("box2d-gap", "adversarial", column, 10, 7)
-
-    with_pulse, without = crashes("shared:sasc"), crashes("shared:no-pulse")
+    with_pulse, without = crashes_with_and_without("box2d-gap", "adversarial", "no-pulse", 7)
     assert with_pulse <= 1 and without >= 2, (with_pulse, without)

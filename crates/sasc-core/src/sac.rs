@@ -276,6 +276,14 @@ pub fn plan_standoff(x: &State, ctx: &SafetyContext, standoff: f64) -> Option<Do
     let pose = [x[0], x[1], x[2]];
     let mut best: Option<(f64, &crate::scene::Circle)> = None;
     for c in ctx.obstacles.iter().filter(|c| !c.is_moving()) {
+        // The outline is within HULL_EXTENT of the centre: a circle whose
+        // centre is further than that plus its radius and `standoff` cannot
+        // be closer than `standoff` (as the predicate skips far obstacles).
+        let reach = c.radius + crate::cost::HULL_EXTENT + standoff;
+        let (dx, dy) = (x[0] - c.center[0], x[1] - c.center[1]);
+        if dx * dx + dy * dy >= reach * reach {
+            continue;
+        }
         let (d, _) = crate::cost::hull_clearance(pose, c, 0.0);
         if d < standoff && best.is_none_or(|(b, _)| d < b) {
             best = Some((d, c));
