@@ -21,9 +21,9 @@ def test_top_barrier_default_is_wider_than_the_sides_and_off_in_the_paper():
 
 @pytest.mark.slow
 def test_top_barrier_keeps_the_autonomy_under_a_crossing_circle_in_a_low_world(monkeypatch):
-    # Development seed 11, `box2d-moving` (10 m between ground and top), the autonomy
-    # alone: with the sides' 4 m at the top the climb over a circle crossing at the
-    # lander's height stops halfway, in its path; with 6 m the lander passes under it.
+    # Development seeds 2 and 6, `box2d-moving` (10 m between ground and top), the
+    # autonomy alone: with the sides' 4 m at the top the climb over a circle crossing at
+    # the lander's height stops halfway, in its path; with 6 m the lander passes under it.
     monkeypatch.setitem(CONFIGS, "top-4", {"top_scale": 4.0})
-    wide, narrow = crashes_with_and_without("box2d-moving", "autonomy", "top-4", 11)
+    wide, narrow = crashes_with_and_without("box2d-moving", "autonomy", "top-4", (2, 6))
     assert wide <= 1 and narrow >= 3, (wide, narrow)

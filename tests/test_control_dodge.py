@@ -1,10 +1,11 @@
-"""The obstacle dodge's retreat out of a walled gap (`dodge_retreat`) through the Python API."""
+"""The obstacle dodge through the Python API: its retreat out of a walled gap
+(`dodge_retreat`), its standoff from static obstacles, its ground limit in a low world."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from bench_cells import crashes_with_and_without
+from bench_cells import cell_crashes, crashes_with_and_without
 from sasc._sasc import SafetyController
 from sasc.control.models import default_model
 
@@ -51,8 +52,21 @@ def test_dodge_standoff_is_on_by_default_off_in_the_paper():
 
 @pytest.mark.slow
 def test_dodge_standoff_keeps_the_adversary_off_the_gaps_lower_wall():
-    # Development seed 5 (benchmark cell random-1 / adversarial): pushed onto the gap's
-    # lower wall, a lander whose backup only braked sank along its flank into it; moving
-    # straight off the wall the rescue is certified.
-    with_standoff, without = crashes_with_and_without("random-1", "adversarial", "no-standoff", 5)
+    # Development seeds 2 and 5 (benchmark cell random-1 / adversarial): pushed onto the
+    # gap's lower wall, a lander whose backup only braked sank along its flank into it;
+    # moving straight off the wall the rescue is certified.
+    with_standoff, without = crashes_with_and_without(
+        "random-1", "adversarial", "no-standoff", (2, 5)
+    )
     assert with_standoff <= 1 and without >= 3, (with_standoff, without)
+
+
+@pytest.mark.slow
+def test_dodge_under_a_circle_crossing_a_low_world():
+    # Development seed 15, `box2d-moving` (10 m between ground and top; a circle at the
+    # lander's height): the dodge may go down to 3 m above the ground (sac::DODGE_GROUND).
+    # With 4 m, down and up were both barred, the shift stopped short in the circle's
+    # path: 2 crashes of the autonomy alone and 2 of the population in 10 episodes each.
+    ops = ("autonomy", "population")
+    crashes = [cell_crashes("box2d-moving", op, "shared:sasc", 10, 15) for op in ops]
+    assert crashes == [0, 0], crashes

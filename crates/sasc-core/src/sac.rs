@@ -93,7 +93,7 @@ const DODGE_VMAX: f64 = 3.0;
 /// Obstacles slower than this (m/s) are left to the barrier.
 const DODGE_MIN_SPEED: f64 = 0.5;
 /// Do not dodge downwards closer than this to the ground (m, centre height).
-const DODGE_GROUND: f64 = 4.0;
+const DODGE_GROUND: f64 = 3.0;
 /// Nor up closer than this to the top edge (m).
 const DODGE_TOP: f64 = 2.0;
 /// Where the side away from an obstacle's path is barred (ground, top edge),
@@ -1006,18 +1006,29 @@ mod tests {
     #[test]
     fn dodge_in_a_low_world_barred_on_both_sides_stays_off_the_path() {
         // Box2D's 10 m between ground and top: 1.1 m below a circle's path
-        // 2.4 s away, down is barred by the ground and the far side by the top
-        // edge: the lander keeps its side instead of climbing through the path.
+        // 2.4 s away, the far side is barred by the top edge: the lander
+        // stays below the path (down to the ground limit) instead of
+        // climbing through it.
         let mut ctx = crossing([10.2, 9.0], 3.33);
         ctx.bounds[3] = 13.33;
         ctx.obstacles[0].velocity = [-2.14, 0.0];
         let x = [5.1, 7.9, 0.0, 0.0, 0.0, 0.0];
         let v = plan_dodge(&x, &ctx, false).velocity(&x);
-        assert!(v[1] <= 0.0, "no climb into the path: {v:?}");
-        // On the path, both sides barred: the side with more room (here up:
-        // 2.03 m to the top limit against 1.97 m to the ground one), only
-        // as far as that room.
-        let x = [5.1, 9.3, 0.0, 0.0, 0.0, 0.0];
+        assert!(v[1] < 0.0, "below the path, away from it: {v:?}");
+        // On the path of a circle at 8.8 m, both sides barred: the side with
+        // more room (here down: 2.57 m to the ground limit against 2.43 m to
+        // the top one), only as far as that room.
+        ctx.obstacles[0].center[1] = 8.8;
+        let x = [5.1, 8.9, 0.0, 0.0, 0.0, 0.0];
+        let d = plan_dodge(&x, &ctx, false);
+        assert!(d.velocity(&x)[1] < 0.0, "{d:?}");
+        let ground_limit = 3.33 + DODGE_GROUND;
+        assert_eq!(
+            d.velocity(&[5.1, ground_limit, 0.0, 0.0, 0.0, 0.0]),
+            [0.0, 0.0]
+        );
+        // Just below that path, up has the more room (2.58 against 2.42 m).
+        let x = [5.1, 8.75, 0.0, 0.0, 0.0, 0.0];
         let d = plan_dodge(&x, &ctx, false);
         assert!(d.velocity(&x)[1] > 0.0, "{d:?}");
         let top_limit = 13.33 - DODGE_TOP;
