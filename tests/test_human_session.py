@@ -120,11 +120,14 @@ def test_ctrl_c_aborts_the_trial(tmp_path):
             return sigint()
         return script_with()(phase, n)
 
+    # The handler the process started with: Python's default, or SIG_IGN where the
+    # test run itself was started in the background (nohup, `&` in a script).
+    before = signal.getsignal(signal.SIGINT)
     r = run_session(tmp_path, CONFIG, 0, make_io(script))
     assert r.stopped == ABORT_INTERRUPT
     (row,) = load_trials(tmp_path)
     assert row["outcome"] == ABORTED and row["n_steps"] == 5
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before
 
 
 def test_closing_the_window_at_the_ready_screen_stores_nothing(tmp_path):

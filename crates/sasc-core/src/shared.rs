@@ -310,7 +310,17 @@ impl SharedController {
             n = 4;
         }
         let mut best = (*u_sac, k_sac);
+        // A command already checked would get the same verdict, which could
+        // not change the choice (not certified; no later contact than the
+        // best so far): saturated feedback often repeats a candidate.
+        let mut checked = [*u_sac; 5];
+        let mut n_checked = 1;
         for (i, u) in candidates.into_iter().take(n).enumerate() {
+            if checked[..n_checked].contains(&u) {
+                continue;
+            }
+            checked[n_checked] = u;
+            n_checked += 1;
             match self.recover_contact(x, ctx, &u) {
                 None => return u,
                 // On an upright hull a pulse is taken only when certified.
