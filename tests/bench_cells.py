@@ -12,11 +12,10 @@ def cell_crashes(world: str, operator: str, column: str, episodes: int, seed: in
 
 
 def crashes_with_and_without(
-    world: str, operator: str, without: str, seeds: int | tuple[int, ...], episodes: int = 10
+    world: str, operator: str, without: str, seeds: tuple[int, ...], episodes: int = 10
 ) -> tuple[int, int]:
     """Crashes of the cell under the defaults (``shared:sasc``) and under the
     configuration ``without`` (a key of ``sasc.bench.CONFIGS``), summed over ``seeds``."""
-    seeds = (seeds,) if isinstance(seeds, int) else seeds
     return (
         sum(cell_crashes(world, operator, "shared:sasc", episodes, s) for s in seeds),
         sum(cell_crashes(world, operator, f"shared:{without}", episodes, s) for s in seeds),

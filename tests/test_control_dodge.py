@@ -38,7 +38,7 @@ def test_dodge_retreat_keeps_the_scripted_pilot_out_of_the_gaps_crossing_circle(
     # Development seed 7 (benchmark cell random-1 / pilot): the spawner sends each circle
     # at the lander's height, often while it is in the gap, where neither vertical dodge
     # is free; backing out ahead of the circle avoids most of those crashes.
-    with_retreat, without = crashes_with_and_without("random-1", "pilot", "no-retreat", 7)
+    with_retreat, without = crashes_with_and_without("random-1", "pilot", "no-retreat", (7,))
     assert with_retreat <= 1 and without >= 3, (with_retreat, without)
 
 

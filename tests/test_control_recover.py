@@ -246,5 +246,5 @@ def test_rescue_pulse_beats_the_adversary_in_the_box2d_gap(monkeypatch):
     # the lander against the lower circle; with full side pulses among the candidates
     # of a tilted hull it rarely does (docs/control.md, `rescue_pulse`).
     pytest.importorskip("Box2D")
-    with_pulse, without = crashes_with_and_without("box2d-gap", "adversarial", "no-pulse", 7)
+    with_pulse, without = crashes_with_and_without("box2d-gap", "adversarial", "no-pulse", (7,))
     assert with_pulse <= 1 and without >= 2, (with_pulse, without)
