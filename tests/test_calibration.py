@@ -21,6 +21,7 @@ from sasc.operators.calibration import (
     fly_draw,
     main,
     objective,
+    population_arg,
     residuals,
 )
 
@@ -118,3 +119,25 @@ def test_calibration_command_check_writes_figures(tmp_path, capsys):
     out = json.loads((tmp_path / "check.json").read_text())
     assert out["objective"] == pytest.approx(sum(v * v for v in out["residuals"].values()))
     assert "user-only first success" in capsys.readouterr().out
+
+
+def test_calibration_command_takes_a_base_population(tmp_path, capsys):
+    # --population (a JSON object or a file) is what --check evaluates and where a fit
+    # starts; unknown fields and unreadable paths are refused by name.
+    base = {"internal_model": True, "tap_threshold": 0.15, "speed_median": 1.2}
+    path = tmp_path / "base.json"
+    path.write_text(json.dumps(base))
+    argv = ["--check", "--seeds", "4", "--participants", "2", "--trials", "1", "--workers", "1"]
+    for i, given in enumerate((json.dumps(base), str(path))):
+        out_dir = tmp_path / f"run{i}"
+        assert main(["--out", str(out_dir), *argv, "--population", given]) == 0
+        cfg = json.loads((out_dir / "check.json").read_text())["config"]
+        assert {k: cfg[k] for k in base} == base
+    assert population_arg(json.dumps(base)) == PopulationConfig.from_dict(base)
+    with pytest.raises(InvalidArgumentError, match="unknown PopulationConfig keys"):
+        population_arg('{"speed": 1.0}')
+    with pytest.raises(InvalidArgumentError, match="--population: cannot read"):
+        population_arg(str(tmp_path / "missing.json"))
+    (tmp_path / "list.json").write_text("[1]")
+    with pytest.raises(InvalidArgumentError, match="--population: expected a JSON object"):
+        population_arg(str(tmp_path / "list.json"))

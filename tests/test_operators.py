@@ -117,6 +117,20 @@ def test_over_control_trait_is_lognormal_and_drawn_with_common_random_numbers():
         assert (b.tight_gain - 1.0) * cfg.tight_gain_median == pytest.approx(a.tight_gain - 1.0)
 
 
+def test_internal_model_and_taps_are_set_for_the_whole_population_not_drawn():
+    # Off in the calibrated population; switched on, every participant gets them and
+    # every drawn trait keeps its value (no random number is used for them).
+    from dataclasses import replace
+
+    base = make_population(20, 3)
+    assert not any(p.internal_model or p.tap_threshold for p in base)
+    cfg = PopulationConfig(internal_model=True, tap_threshold=0.15)
+    assert PopulationConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
+    for a, b in zip(base, make_population(20, 3, cfg), strict=True):
+        assert b.internal_model is True and b.tap_threshold == 0.15
+        assert replace(b, internal_model=False, tap_threshold=0.0) == a
+
+
 def test_population_config_round_trip_and_validation():
     cfg = PopulationConfig(overgain_median=1.1)
     assert PopulationConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
@@ -266,6 +280,41 @@ def test_naive_operator_hesitates_at_the_start_and_practice_shortens_it():
     assert abs(wanted_tilt(practised, 1.0)) > 0.2
     with pytest.raises(InvalidArgumentError):
         OperatorParams(hesitate_s=-1.0)
+
+
+def test_internal_model_and_side_taps_steady_a_hold():
+    # A calm pilot with a 0.3 s delay and full anticipation holds position for 10 s in
+    # the open world. Seconds 4-8: waste = path flown minus net displacement, per
+    # second. With the internal model and taps past the side engines' dead zone it
+    # stays within a few degrees of upright. Without the taps its small side pushes do
+    # nothing and it drifts; extrapolating the view's velocities instead of the model
+    # (the calibrated population's pilot) its tilt swings several times as wide, and
+    # acting on the 0.3 s old view alone wider still.
+    from sasc.operators.trial import fly_layout, trial_core
+
+    calm = {"motor_noise": 0.0, "bang_bang": 0.0, "lapse_rate": 0.0, "overgain": 1.0}
+    calm |= {"a_main_belief": 1.0, "b_side_belief": 1.0, "delay_s": 0.3, "hesitate_s": 10.0}
+    calm |= {"anticipation": 1.0}
+
+    def hold(seed, **traits):
+        op = SimulatedOperator(OperatorParams(**(calm | traits)))
+        _, traj = fly_layout(trial_core("open"), op, seed, 9.0)
+        s, t = traj["states"], traj["t"]
+        w = s[(t >= 4.0) & (t < 8.0)]
+        assert len(w) == 200  # still flying
+        d = np.diff(w[:, :2], axis=0)
+        waste = (np.hypot(d[:, 0], d[:, 1]).sum() - np.hypot(*(w[-1, :2] - w[0, :2]))) / 4.0
+        return waste, math.degrees(np.abs(w[:, 2]).mean())
+
+    for seed in (1, 2, 3):
+        waste, tilt = hold(seed, internal_model=True, tap_threshold=0.15)
+        assert waste < 0.5 and tilt < 5.0, (seed, waste, tilt)
+        no_tap = hold(seed, internal_model=True)
+        assert no_tap[0] > 2.0 * waste and no_tap[1] > 2.0 * tilt, (seed, no_tap)
+        assert hold(seed)[1] > 3.0 * tilt, seed
+        assert hold(seed, anticipation=0.0)[1] > 15.0, seed
+    with pytest.raises(InvalidArgumentError):
+        OperatorParams(tap_threshold=1.5)
 
 
 def test_naive_over_control_in_a_gap_overshoots_and_fades_with_practice():

@@ -439,6 +439,23 @@ def format_figures(expected: dict) -> str:
     return "\n".join(rows)
 
 
+def population_arg(text: str) -> PopulationConfig:
+    """A :class:`PopulationConfig` from a JSON object or the path of a file holding one."""
+    source = text
+    if not text.lstrip().startswith("{"):
+        try:
+            source = Path(text).read_text()
+        except OSError as e:
+            raise InvalidArgumentError(f"--population: cannot read {text!r} ({e})") from e
+    try:
+        fields = json.loads(source)
+    except json.JSONDecodeError as e:
+        raise InvalidArgumentError(f"--population: not a JSON object ({e})") from e
+    if not isinstance(fields, dict):
+        raise InvalidArgumentError("--population: expected a JSON object of config fields")
+    return PopulationConfig.from_dict(fields)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run (or resume) the calibration, or ``--check`` the defaults; writes DIR/result.json."""
     import argparse
@@ -453,22 +470,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--participants", type=int, default=10, help="per draw (paper group A: 10)")
     ap.add_argument("--trials", type=int, default=10, help="trials per env per participant")
     ap.add_argument("--max-evals", type=int, default=40)
-    ap.add_argument("--check", action="store_true", help="evaluate the defaults only")
+    ap.add_argument("--check", action="store_true", help="evaluate the base config only")
+    ap.add_argument(
+        "--population",
+        default=None,
+        help="base config (start of the fit, or what --check evaluates): a JSON object of "
+        "PopulationConfig fields or a path to one; missing fields keep their defaults",
+    )
     ap.add_argument("--executor", choices=("local", "ray"), default="local")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--address", default=None, help="Ray cluster address")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
     seeds = a.seeds if a.seeds else list(DEVELOPMENT_SEEDS[: a.draws])
+    base = PopulationConfig() if a.population is None else population_arg(a.population)
     out = Path(a.out)
     with make_executor(a.executor, a.workers, a.address) as ex:
         ev = Evaluator(out / "cache", seeds, a.participants, a.trials, executor=ex)
         if a.check:
-            exp = ev.expected(PopulationConfig())
-            result: dict[str, Any] = {"config": PopulationConfig().to_dict(), "expected": exp}
+            exp = ev.expected(base)
+            result: dict[str, Any] = {"config": base.to_dict(), "expected": exp}
             result["objective"] = objective(exp)
         else:
-            result = calibrate(ev, max_evals=a.max_evals, progress=not a.no_progress)
+            result = calibrate(ev, base, max_evals=a.max_evals, progress=not a.no_progress)
     result["settings"] = {"seeds": seeds, "participants": a.participants, "trials": a.trials}
     result["residuals"] = residuals(result["expected"])
     name = "check.json" if a.check else "result.json"
@@ -500,5 +524,6 @@ __all__ = [
     "main",
     "naive_user_block",
     "objective",
+    "population_arg",
     "residuals",
 ]

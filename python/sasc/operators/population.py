@@ -47,7 +47,7 @@ class PopulationConfig:
         aim_sd_range: Gap aiming-error std range (m).
         prior_weight_range: Seconds of flight the prior beliefs are worth.
         practice_tau_range: Flight time over which naive flaws fade (s).
-        anticipation_range: Naive share of the delay compensated by extrapolation.
+        anticipation_range: Naive share of the delay its anticipation leads over.
         sprint_range: Extra speed at the finish line (multiple of the cruise speed).
         dash_dist_range: Distance before the line at which it races flat out (m).
         dash_tilt_range: Tilt it accepts in that dash (deg).
@@ -55,6 +55,11 @@ class PopulationConfig:
         tight_gain_median: Median of ``tight_gain - 1`` (naive over-control of height
             while threading a gap).
         tight_gain_logsd: Log-sd of ``tight_gain - 1``.
+        internal_model: Every participant anticipates with an internal model of its own
+            commands (``OperatorParams.internal_model``; off in the calibrated
+            population, docs/operators.md says why).
+        tap_threshold: Every participant's ``OperatorParams.tap_threshold`` (0: no
+            side taps).
     """
 
     overgain_median: float = 0.1
@@ -83,6 +88,8 @@ class PopulationConfig:
     hesitate_range: tuple[float, float] = (0.0, 3.127238)
     tight_gain_median: float = 5.14101
     tight_gain_logsd: float = 0.5
+    internal_model: bool = False
+    tap_threshold: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -159,6 +166,9 @@ def make_participant(
         dash_tilt_deg=min(90.0, uni(c.dash_tilt_range)),
         hesitate_s=uni(c.hesitate_range),
         tight_gain=1.0 + logn(c.tight_gain_median, c.tight_gain_logsd),
+        # Not drawn: the same for every participant.
+        internal_model=bool(c.internal_model),
+        tap_threshold=c.tap_threshold,
     )
 
 

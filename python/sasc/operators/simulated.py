@@ -9,6 +9,12 @@ pilot looks at a *delayed* view of the lander (reaction delay) and runs a cascad
 * tilt error → wanted spin rate → wanted angular acceleration → side stick, using its
   internal estimate of the side engines' strength (an under-estimate over-steers),
 
+The delayed view is brought forward over part of the delay (anticipation): by its
+velocities, or (``internal_model``) by an internal model of the lander, the operator's
+own commands since that view through the engines as it believes them, including the
+side engines' dead zone. With ``tap_threshold`` a side push too small to light a side
+engine becomes a tap just past the dead zone.
+
 then the flaws go on top: an extra naive over-gain on the attitude loop, motor noise,
 bang-bang stick use (inputs pushed to the extremes), lapses (no input, or a stuck
 input), impatience (a high cruise speed and a wide tilt it will accept) and
@@ -30,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from sasc.errors import InvalidArgumentError
-from sasc.operators.base import DT, StepLearner, Transition
+from sasc.operators.base import DT, StepLearner, Transition, engine_power
 from sasc.operators.route import Route, plan_route
 from sasc.operators.skill import GRAVITY, SkillState, practice_factor
 
@@ -89,6 +95,11 @@ class OperatorParams:
         dash_tilt_deg: Tilt it accepts during that dash (deg): a late, hard tilt.
         hesitate_s: Naive time (s) it holds position at the start of a trial before
             setting off (getting a feel for the lander); fades with practice.
+        internal_model: Anticipate with an internal model (its own commands since the
+            view it acts on, through the engines as it believes them and as they fire)
+            instead of extrapolating the view's velocities.
+        tap_threshold: Smallest wanted side command (stick units) it turns into a tap
+            just past the side engines' dead zone (``_TAP_STICK``; 0 = never).
         tight_gain: Naive multiplier (>= 1) of both gains of its height loop where the
             route threads a gap between static obstacles (from ``_TIGHT_LEAD_M`` before
             the gap to its far end): a precision task makes people over-control, and
@@ -124,6 +135,8 @@ class OperatorParams:
     dash_tilt_deg: float = 45.0
     hesitate_s: float = 0.0
     tight_gain: float = 1.0
+    internal_model: bool = False
+    tap_threshold: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -137,7 +150,8 @@ class OperatorParams:
         for name in positive:
             if not getattr(self, name) > 0.0:
                 raise InvalidArgumentError(f"OperatorParams.{name} must be > 0")
-        for name in ("bang_bang", "stuck_prob", "dodge_up", "wait_prob", "anticipation"):
+        unit: tuple[str, ...] = ("bang_bang", "stuck_prob", "dodge_up", "wait_prob")
+        for name in (*unit, "anticipation", "tap_threshold"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise InvalidArgumentError(f"OperatorParams.{name} must lie in [0, 1]")
         if self.tick_steps < 1:
@@ -172,6 +186,9 @@ _DASH_SPEED = 40.0  # m/s wanted in the dash to the line: "flat out", never reac
 _DASH_FLOOR_M = 2.0  # m above the ground below which the dive gives way to holding height
 _DASH_FLOOR_S = 0.5  # s of its descent rate added to that floor
 _TIGHT_LEAD_M = 4.0  # m before a gap at which the precision task (tight_gain) begins
+# A tap: the smallest side stick that lights a side engine (Gymnasium fires it above
+# |side| = 0.5, at that power), and a margin the pilot pushes past it.
+_TAP_STICK = 0.55
 
 
 class SimulatedOperator:
@@ -238,8 +255,13 @@ class SimulatedOperator:
         self._best_x = x0
         self._stalled = 0.0
         self._buf = deque(maxlen=self._delay_steps + 1)
+        # Engine powers of its last commands, one per env step since the view it acts
+        # on (engines off before the trial): the internal model's inputs.
+        self._model = p.internal_model
+        self._powers = deque([(0.0, 0.0)] * self._delay_steps, maxlen=max(1, self._delay_steps))
         self._step = 0
         self._cmd = (-1.0, 0.0)
+        self._power = engine_power(*self._cmd)
         self._lapse_left = 0.0
         self._dodge = None
         self._waits = self._rng.random() < p.wait_prob
@@ -284,7 +306,11 @@ class SimulatedOperator:
         buf.append(s)
         if self._step % self._tick == 0:
             self._cmd = self._decide(buf[0], obstacles, t)
+            if self._model:
+                self._power = engine_power(*self._cmd)
         self._step += 1
+        if self._model:
+            self._powers.append(self._power)
         return self._cmd
 
     def next_decides(self) -> bool:
@@ -349,12 +375,25 @@ class SimulatedOperator:
                 self._route = self._plan()
                 self._best_x = x
                 self._stalled = 0.0
-        # Anticipation: extrapolate the delayed view over (part of) the delay. Naive
+        # Anticipation: bring the delayed view forward over (part of) the delay. Naive
         # operators act on what they see; practice teaches them to lead.
         lead = p.delay_s * (1.0 - (1.0 - p.anticipation) * practice)
-        x += vx * lead
-        y += vy * lead
-        th += om * lead
+        am, bs = skill.a_main, skill.b_side
+        a_main, b_side = am.num / am.den, bs.num / bs.den
+        if self._model:
+            # The commands it gave since, through the engines as it believes them.
+            for pm, ps in list(self._powers)[: int(round(lead / DT))]:
+                om += b_side * ps * DT
+                th += om * DT
+                a = a_main * pm
+                vx += -a * math.sin(th) * DT
+                vy += (a * math.cos(th) - GRAVITY) * DT
+                x += vx * DT
+                y += vy * DT
+        else:
+            x += vx * lead
+            y += vy * lead
+            th += om * lead
         route = self._route
         assert route is not None  # command() refuses to run before reset() planned one
         y_ref, slope = route.height(x)
@@ -393,8 +432,6 @@ class SimulatedOperator:
         th_ref = th_ref if th_ref > -tilt_max else -tilt_max
         th_ref = th_ref if th_ref < tilt_max else tilt_max
 
-        am = skill.a_main
-        a_main = am.num / am.den
         c = math.cos(th)
         power = math.hypot(ax, ay) / (a_main * (0.4 if c < 0.4 else c))
         if c < 0.2:
@@ -412,8 +449,11 @@ class SimulatedOperator:
 
         over = 1.0 + (p.overgain - 1.0) * practice
         alpha = _K_OM * over * (_K_TH * over * (th_ref - th) - om)
-        bs = skill.b_side
-        side = alpha / (bs.num / bs.den)
+        side = alpha / b_side
+        # A push too small to light a side engine becomes a tap just past its dead zone.
+        tap = p.tap_threshold
+        if tap > 0.0 and tap < abs(side) < 0.5:
+            side = _TAP_STICK if side > 0 else -_TAP_STICK
 
         noise = p.motor_noise
         if noise > 0.0:
