@@ -129,6 +129,11 @@ def test_internal_model_and_taps_are_set_for_the_whole_population_not_drawn():
     for a, b in zip(base, make_population(20, 3, cfg), strict=True):
         assert b.internal_model is True and b.tap_threshold == 0.15
         assert replace(b, internal_model=False, tap_threshold=0.0) == a
+    # A study's `--option population=...` reaches run_trial's participants.
+    from sasc.operators.population import participant_params
+
+    opts = {"population": json.loads(json.dumps(cfg.to_dict())), "population_seed": 3}
+    assert participant_params(4, opts) == make_population(20, 3, cfg)[4]
 
 
 def test_population_config_round_trip_and_validation():
