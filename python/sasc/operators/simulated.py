@@ -31,6 +31,7 @@ import random
 from collections import deque
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
+from itertools import islice
 from typing import Any
 
 import numpy as np
@@ -382,7 +383,7 @@ class SimulatedOperator:
         a_main, b_side = am.num / am.den, bs.num / bs.den
         if self._model:
             # The commands it gave since, through the engines as it believes them.
-            for pm, ps in list(self._powers)[: int(round(lead / DT))]:
+            for pm, ps in islice(self._powers, int(round(lead / DT))):
                 om += b_side * ps * DT
                 th += om * DT
                 a = a_main * pm
@@ -450,9 +451,10 @@ class SimulatedOperator:
         over = 1.0 + (p.overgain - 1.0) * practice
         alpha = _K_OM * over * (_K_TH * over * (th_ref - th) - om)
         side = alpha / b_side
-        # A push too small to light a side engine becomes a tap just past its dead zone.
+        # A push too small to light a side engine (the core's rule) becomes a tap just
+        # past its dead zone.
         tap = p.tap_threshold
-        if tap > 0.0 and tap < abs(side) < 0.5:
+        if tap > 0.0 and tap < abs(side) and engine_power(0.0, side)[1] == 0.0:
             side = _TAP_STICK if side > 0 else -_TAP_STICK
 
         noise = p.motor_noise
