@@ -23,7 +23,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from sasc.errors import InvalidArgumentError
-from sasc.operators.base import DT, Transition
+from sasc.operators.base import DT, Transition, engine_power
 
 #: The literature's degradation probabilities (Reddy et al. 2018; the issue's cells).
 NOISY_P = 0.3
@@ -162,7 +162,8 @@ class BangBangOperator(PilotOperator):
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         self._buf.append(np.asarray(obs, dtype=float).copy())
         a = super().act(self._buf[0], info) + self.rng.normal(0.0, self.noise, 2)
-        side = math.copysign(1.0, a[1]) if abs(a[1]) > 0.5 else 0.0
+        # Full side thrust where the env's rule would fire a side engine at all.
+        side = math.copysign(1.0, a[1]) if engine_power(0.0, float(a[1]))[1] != 0.0 else 0.0
         return np.array([1.0 if a[0] > 0.0 else -1.0, side])
 
 
