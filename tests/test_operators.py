@@ -124,11 +124,13 @@ def test_internal_model_and_taps_are_set_for_the_whole_population_not_drawn():
 
     base = make_population(20, 3)
     assert not any(p.internal_model or p.tap_threshold for p in base)
-    cfg = PopulationConfig(internal_model=True, tap_threshold=0.15)
+    assert not any(p.practice_per_trial_s for p in base)
+    cfg = PopulationConfig(internal_model=True, tap_threshold=0.15, practice_per_trial_s=13.0)
     assert PopulationConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
     for a, b in zip(base, make_population(20, 3, cfg), strict=True):
         assert b.internal_model is True and b.tap_threshold == 0.15
-        assert replace(b, internal_model=False, tap_threshold=0.0) == a
+        assert b.practice_per_trial_s == 13.0
+        assert replace(b, internal_model=False, tap_threshold=0.0, practice_per_trial_s=0.0) == a
     # A study's `--option population=...` reaches run_trial's participants.
     from sasc.operators.population import participant_params
 
@@ -320,6 +322,34 @@ def test_internal_model_and_side_taps_steady_a_hold():
         assert hold(seed, anticipation=0.0)[1] > 15.0, seed
     with pytest.raises(InvalidArgumentError):
         OperatorParams(tap_threshold=1.5)
+
+
+def test_per_trial_practice_clock_counts_trials_not_seconds():
+    # With practice_per_trial_s the flaws fade with the trials flown: the seconds
+    # already flown change nothing, and a trial's own length does not advance it. On
+    # the default clock the same pilot with the same record flies differently once it
+    # has flight time behind it.
+    from sasc.operators.trial import fly_layout, trial_core
+
+    core = trial_core("open")
+    naive = {"hesitate_s": 3.0, "lapse_rate": 0.5, "overgain": 2.0, "practice_tau_s": 60.0}
+
+    def flight(per_trial, trials, flight_time):
+        op = SimulatedOperator(OperatorParams(seed=5, practice_per_trial_s=per_trial, **naive))
+        op.skill.trials, op.skill.flight_time = trials, flight_time
+        _, traj = fly_layout(core, op, 27, 12.0)
+        return traj["states"]
+
+    per_trial = flight(13.0, 2, 0.0)
+    np.testing.assert_array_equal(per_trial, flight(13.0, 2, 5000.0))
+    # Two trials of 13 s each are 26 s of practice (and stay so through the trial).
+    op = SimulatedOperator(OperatorParams(practice_per_trial_s=13.0))
+    op.skill.trials, op.skill.flight_time = 2, 700.0
+    assert op._practice_s() == 26.0
+    assert not np.array_equal(per_trial, flight(13.0, 20, 0.0))
+    assert not np.array_equal(flight(0.0, 2, 0.0), flight(0.0, 2, 5000.0))
+    with pytest.raises(InvalidArgumentError):
+        OperatorParams(practice_per_trial_s=-1.0)
 
 
 def test_naive_over_control_in_a_gap_overshoots_and_fades_with_practice():

@@ -60,6 +60,8 @@ class PopulationConfig:
             population, docs/operators.md says why).
         tap_threshold: Every participant's ``OperatorParams.tap_threshold`` (0: no
             side taps).
+        practice_per_trial_s: Every participant's practice clock
+            (``OperatorParams.practice_per_trial_s``; 0: airborne flight time).
     """
 
     overgain_median: float = 0.1
@@ -90,6 +92,7 @@ class PopulationConfig:
     tight_gain_logsd: float = 0.5
     internal_model: bool = False
     tap_threshold: float = 0.0
+    practice_per_trial_s: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -169,6 +172,7 @@ def make_participant(
         # Not drawn: the same for every participant.
         internal_model=bool(c.internal_model),
         tap_threshold=c.tap_threshold,
+        practice_per_trial_s=c.practice_per_trial_s,
     )
 
 

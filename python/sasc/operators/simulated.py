@@ -106,6 +106,11 @@ class OperatorParams:
             the gap to its far end): a precision task makes people over-control, and
             with their delay the stiffer loop overshoots and oscillates (a pilot-induced
             oscillation); fades with practice.
+        practice_per_trial_s: Practice clock. 0: practice is the airborne flight time
+            flown so far. > 0: every trial flown counts as this many seconds of
+            practice whatever its length, and practice does not advance within a
+            trial (people learn from attempts: the power law of practice is in
+            trials, and hovering before a gap for a minute teaches little).
     """
 
     participant: int = 0
@@ -138,6 +143,7 @@ class OperatorParams:
     tight_gain: float = 1.0
     internal_model: bool = False
     tap_threshold: float = 0.0
+    practice_per_trial_s: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -159,8 +165,10 @@ class OperatorParams:
             raise InvalidArgumentError("OperatorParams.tick_steps must be >= 1")
         if self.overgain < 1.0 or self.tight_gain < 1.0:
             raise InvalidArgumentError("overgain and tight_gain must be >= 1")
-        if self.motor_noise < 0 or self.lapse_rate < 0:
-            raise InvalidArgumentError("motor_noise and lapse_rate must be >= 0")
+        if self.motor_noise < 0 or self.lapse_rate < 0 or self.practice_per_trial_s < 0:
+            raise InvalidArgumentError(
+                "motor_noise, lapse_rate and practice_per_trial_s must be >= 0"
+            )
         if self.dash_dist < 0.0 or self.dash_tilt_deg > 90.0 or self.hesitate_s < 0.0:
             raise InvalidArgumentError(
                 "dash_dist and hesitate_s must be >= 0 and dash_tilt_deg <= 90"
@@ -281,8 +289,13 @@ class SimulatedOperator:
             p.margin,
             # Aim through gaps sharpens with practice (to 30% of the naive error).
             aim_offset=self._rng.gauss(0.0, p.aim_sd)
-            * (0.3 + 0.7 * practice_factor(self.skill.flight_time, p.practice_tau_s)),
+            * (0.3 + 0.7 * practice_factor(self._practice_s(), p.practice_tau_s)),
         )
+
+    def _practice_s(self) -> float:
+        """Practice so far (s) on the participant's clock (``practice_per_trial_s``)."""
+        per_trial = self.params.practice_per_trial_s
+        return self.skill.trials * per_trial if per_trial > 0.0 else self.skill.flight_time
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         """Stick command for this step (held between control ticks)."""
@@ -352,7 +365,10 @@ class SimulatedOperator:
         p, rng = self.params, self._rng
         skill = self.skill
         period = self._period
-        practice = math.exp(-skill.flight_time / p.practice_tau_s)
+        per_trial = p.practice_per_trial_s
+        practice = math.exp(
+            -(skill.trials * per_trial if per_trial > 0.0 else skill.flight_time) / p.practice_tau_s
+        )
 
         # Lapses: a moment of no input, or a hand frozen on the sticks.
         if self._lapse_left > 0.0:
