@@ -92,6 +92,34 @@ def test_cli(tmp_path):
     assert "random layouts of seed 2" in (out / "table.md").read_text()
 
 
+def test_population_option_draws_the_population_operator_from_a_given_config(tmp_path, capsys):
+    # The default population, and one whose pilots hesitate 8-9 s at the start: the
+    # same episodes, flown differently; the config reaches the cells, results.json and
+    # the table, and a stored default cell is not taken for the other population's.
+    from sasc.operators import PopulationConfig
+
+    slow = PopulationConfig(hesitate_range=(8.0, 9.0))
+    default = safety.matrix(["open"], ["population"], ["sasc"], 2, 0)
+    given = safety.matrix(["open"], ["population"], ["sasc"], 2, 0, population=slow)
+    assert {c.population for c in default} == {None}
+    assert {json.loads(c.population)["hesitate_range"][0] for c in given} == {8.0}
+    a = safety.run_bench(tmp_path, default[:1], executor="serial", progress=False)
+    b = safety.run_bench(tmp_path, given[:1], executor="serial", progress=False)
+    assert b["settings"]["population"]["hesitate_range"] == [8.0, 9.0]
+    assert "given PopulationConfig" in (tmp_path / "table.md").read_text()
+    t_default = [e["time"] for e in safety.run_cell(default[0])["episodes"]]
+    t_given = [e["time"] for e in safety.run_cell(given[0])["episodes"]]
+    assert t_given != t_default and t_given[0] > t_default[0] + 5.0, (t_given, t_default)
+    assert a["cells"][0]["key"] == b["cells"][0]["key"]
+    with pytest.raises(InvalidArgumentError, match="PopulationConfig"):
+        safety.matrix(["open"], ["population"], ["sasc"], 1, 0, population={"x": 1})
+    argv = ["bench", "safety", "--out", str(tmp_path / "cli"), "--worlds", "open",
+            "--operators", "population", "--configs", "sasc", "--episodes", "1",
+            "--workers", "1", "--no-progress", "--population", '{"speed": 1}']  # fmt: skip
+    assert main(argv) != 0
+    assert "unknown PopulationConfig keys: ['speed']" in capsys.readouterr().err
+
+
 def test_cli_warns_on_a_reporting_seed_or_layout_seed(tmp_path, monkeypatch, capsys):
     # Nothing is flown: the warning comes before the run.
     monkeypatch.setattr(safety, "run_bench", lambda out, cells, **kw: {"cells": []})

@@ -11,6 +11,7 @@ def _cmd_safety(args) -> int:
     from sasc.bench import safety  # noqa: PLC0415 - lazy: fast --help
     from sasc.bench.matrix import DEFAULT_CONFIGS, OPERATORS, WORLDS  # noqa: PLC0415
     from sasc.cli import run_options  # noqa: PLC0415
+    from sasc.operators.population import population_arg  # noqa: PLC0415
     from sasc.seeds import is_reporting  # noqa: PLC0415
 
     quick = args.quick
@@ -25,8 +26,16 @@ def _cmd_safety(args) -> int:
                 "choose nothing on them (docs/evaluation.md)",
                 file=sys.stderr,
             )
+    population = None if args.population is None else population_arg(args.population)
     cells = safety.matrix(
-        worlds, operators, configs, episodes, args.seed, args.il_policy, args.layout_seed
+        worlds,
+        operators,
+        configs,
+        episodes,
+        args.seed,
+        args.il_policy,
+        args.layout_seed,
+        population,
     )
     t0 = time.perf_counter()
     data = safety.run_bench(args.out, cells, **run_options(args))
@@ -86,6 +95,12 @@ def register(subparsers) -> None:
         "--configs", nargs="+", choices=list(CONFIGS), help="configurations (sasc paper)"
     )
     p.add_argument("--il-policy", default=None, help="a pi_il policy file: adds the pi_il row")
+    p.add_argument(
+        "--population",
+        default=None,
+        help="the population operator's PopulationConfig: a JSON object of its fields or "
+        "a file holding one (missing fields keep the calibrated defaults)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_safety)
     summary = sub.add_parser(

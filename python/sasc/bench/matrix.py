@@ -8,6 +8,7 @@ pilot and the episode's seeds. A *configuration* is a set of ``SharedControl`` o
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -156,8 +157,11 @@ OperatorFactory = Callable[[World, Any, int, int, Any, dict], Operator]
 
 def _population(world, pilot, seed, episode, controller, options) -> Operator:
     from sasc.operators import SimulatedOperator, make_participant
+    from sasc.operators.population import PopulationConfig
 
-    return SimulatedOperator(make_participant(episode, seed))
+    given = options.get("population")
+    config = None if given is None else PopulationConfig.from_dict(json.loads(given))
+    return SimulatedOperator(make_participant(episode, seed, config))
 
 
 def _surrogate(name: str) -> OperatorFactory:

@@ -62,9 +62,11 @@ def markdown_table(data: dict[str, Any]) -> str:
         lines.append(f"| {r} | " + " | ".join(entries) + " |")
     s = data.get("settings", {})
     layouts = f", random layouts of seed {s['layout_seed']}" if s.get("layout_seed") else ""
+    population = ", the population operator from a given PopulationConfig (results.json)"
+    population = population if s.get("population") else ""
     head = (
         f"Safety benchmark, seed {s.get('seed')}, {s.get('episodes')} episodes per cell"
-        f"{layouts}. "
+        f"{layouts}{population}. "
         "Entries: success / crash / timeout; shared: intervention share, crash attribution "
         "m(issed) / a(utonomy failed) / x (mixed) over the last 0.5 s before contact.\n\n"
     )

@@ -31,6 +31,7 @@ from sasc.bench.matrix import (
     columns,
 )
 from sasc.errors import InvalidArgumentError
+from sasc.operators.population import PopulationConfig
 
 #: The default benchmark seed (a development seed, docs/evaluation.md).
 DEFAULT_SEED = 0
@@ -54,6 +55,9 @@ class Cell:
     il_policy: str | None = None
     #: Generator seed of the random layouts (``sasc.envs.random_layouts``).
     layout_seed: int = 0
+    #: The ``population`` operator's :class:`~sasc.operators.PopulationConfig` as JSON
+    #: (``to_dict``, sorted keys); None: the calibrated default population.
+    population: str | None = None
 
     @property
     def key(self) -> str:
@@ -89,7 +93,7 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     missing = available(cell.world)
     if missing:
         return {**base, "unavailable": missing}
-    options = {"il_policy": cell.il_policy}
+    options = {"il_policy": cell.il_policy, "population": cell.population}
     env = world.make(cell.layout_seed) if world.seeded else world.make()
     if world.model_key is not None:
         inner: Any = env.unwrapped  # any world's env; SharedControl reads layout_name
@@ -137,10 +141,13 @@ def matrix(
     seed: int,
     il_policy: str | None = None,
     layout_seed: int = 0,
+    population: PopulationConfig | None = None,
 ) -> list[Cell]:
     """The cells of a benchmark: every world x operator x column that applies.
 
-    ``layout_seed`` is the generator seed of the ``random-*`` worlds' layouts.
+    ``layout_seed`` is the generator seed of the ``random-*`` worlds' layouts;
+    ``population`` the trait distributions the ``population`` operator draws from
+    (None: the calibrated default).
     """
     for name, given, known in (
         ("worlds", worlds, WORLDS),
@@ -155,6 +162,11 @@ def matrix(
     for name, v in (("seed", seed), ("layout_seed", layout_seed)):
         if isinstance(v, bool) or not isinstance(v, int) or v < 0:
             raise InvalidArgumentError(f"{name} must be a non-negative integer, got {v!r}")
+    if population is not None and not isinstance(population, PopulationConfig):
+        raise InvalidArgumentError(
+            f"population must be a PopulationConfig or None, got {type(population).__name__}"
+        )
+    pop = None if population is None else json.dumps(population.to_dict(), sort_keys=True)
     options = {"il_policy": il_policy}
     cells = []
     for w in worlds:
@@ -166,7 +178,7 @@ def matrix(
             for col in columns(configs):
                 if col == ALONE and op in SHARED_ONLY:
                     continue
-                cells.append(Cell(w, op, col, episodes, seed, il_policy, layout_seed))
+                cells.append(Cell(w, op, col, episodes, seed, il_policy, layout_seed, pop))
     return cells
 
 
@@ -183,7 +195,9 @@ def _stored(path: Path, cell: Cell) -> dict[str, Any] | None:
         data = json.loads(path.read_text())
     except json.JSONDecodeError:
         return None  # a torn file from an interrupted run: fly it again
-    return data if data.get("cell") == asdict(cell) else None
+    # A cell stored before cells had a population flew the default one.
+    stored = {"population": None, **data.get("cell", {})}
+    return data if stored == asdict(cell) else None
 
 
 def run_bench(
@@ -241,6 +255,7 @@ def run_bench(
         "seed": cells[0].seed if cells else None,
         "episodes": cells[0].episodes if cells else None,
         "layout_seed": cells[0].layout_seed if cells else None,
+        "population": json.loads(cells[0].population) if cells and cells[0].population else None,
         "n_cells": len(cells),
     }
     _atomic_json(out / "results.json", data)

@@ -39,7 +39,7 @@ from sasc.analysis.tables import TABLE1_METRICS
 from sasc.envs import ENV_IDS
 from sasc.errors import InvalidArgumentError
 from sasc.operators.episode import fly_layout
-from sasc.operators.population import PopulationConfig, make_population
+from sasc.operators.population import PopulationConfig, make_population, population_arg
 from sasc.operators.simulated import SimulatedOperator
 from sasc.operators.trial_env import trial_core
 from sasc.seeds import DEVELOPMENT_SEEDS, require_development
@@ -437,23 +437,6 @@ def format_figures(expected: dict) -> str:
         paper = [f"{TABLE1_TARGETS[m][e][0]:.1f} ± {TABLE1_TARGETS[m][e][1]:.1f}" for e in ENV_IDS]
         rows.append("| paper (mean ± sd) | " + " | ".join(paper) + " |")
     return "\n".join(rows)
-
-
-def population_arg(text: str) -> PopulationConfig:
-    """A :class:`PopulationConfig` from a JSON object or the path of a file holding one."""
-    source = text
-    if not text.lstrip().startswith("{"):
-        try:
-            source = Path(text).read_text()
-        except OSError as e:
-            raise InvalidArgumentError(f"--population: cannot read {text!r} ({e})") from e
-    try:
-        fields = json.loads(source)
-    except json.JSONDecodeError as e:
-        raise InvalidArgumentError(f"--population: not a JSON object ({e})") from e
-    if not isinstance(fields, dict):
-        raise InvalidArgumentError("--population: expected a JSON object of config fields")
-    return PopulationConfig.from_dict(fields)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

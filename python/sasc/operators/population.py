@@ -9,9 +9,11 @@ fitted only to the paper's user-only first-block figures (docs/operators.md).
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -194,6 +196,27 @@ def make_population(
     return [make_participant(i, seed, config) for i in range(n)]
 
 
+def population_arg(text: str) -> PopulationConfig:
+    """A :class:`PopulationConfig` from a JSON object or the path of a file holding one.
+
+    The commands' ``--population`` (calibration, ``sasc bench safety``): missing fields
+    keep their defaults, unknown ones are an error.
+    """
+    source = text
+    if not text.lstrip().startswith("{"):
+        try:
+            source = Path(text).read_text()
+        except OSError as e:
+            raise InvalidArgumentError(f"--population: cannot read {text!r} ({e})") from e
+    try:
+        values = json.loads(source)
+    except json.JSONDecodeError as e:
+        raise InvalidArgumentError(f"--population: not a JSON object ({e})") from e
+    if not isinstance(values, dict):
+        raise InvalidArgumentError("--population: expected a JSON object of config fields")
+    return PopulationConfig.from_dict(values)
+
+
 def participant_params(participant: int, config: Mapping[str, Any] | None) -> OperatorParams:
     """The traits of a study participant: from ``config["participants"]`` or drawn.
 
@@ -220,4 +243,10 @@ def participant_params(participant: int, config: Mapping[str, Any] | None) -> Op
     return make_participant(participant, int(config.get("population_seed", 0)), pcfg)
 
 
-__all__ = ["PopulationConfig", "make_participant", "make_population", "participant_params"]
+__all__ = [
+    "PopulationConfig",
+    "make_participant",
+    "make_population",
+    "participant_params",
+    "population_arg",
+]
