@@ -136,6 +136,11 @@ def test_internal_model_and_taps_are_set_for_the_whole_population_not_drawn():
 
     opts = {"population": json.loads(json.dumps(cfg.to_dict())), "population_seed": 3}
     assert participant_params(4, opts) == make_population(20, 3, cfg)[4]
+    assert participant_params(4, {"population_seed": np.int64(3)}) == make_population(20, 3)[4]
+    # A path or a number where the JSON object belongs is named, not a TypeError.
+    for bad in ({"population": "pop.json"}, {"population_seed": "3"}, {"population_seed": 2.5}):
+        with pytest.raises(InvalidArgumentError, match="population"):
+            participant_params(0, bad)
 
 
 def test_population_config_round_trip_and_validation():

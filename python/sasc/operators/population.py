@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
@@ -239,8 +240,18 @@ def participant_params(participant: int, config: Mapping[str, Any] | None) -> Op
         p = listed[participant]
         return p if isinstance(p, OperatorParams) else OperatorParams.from_dict(dict(p))
     pop = config.get("population")
+    if pop is not None and not isinstance(pop, Mapping):
+        raise InvalidArgumentError(
+            "config['population'] must be a JSON object of PopulationConfig fields, got "
+            f"{type(pop).__name__} {pop!r} (command line: --option population='{{...}}')"
+        )
+    seed = config.get("population_seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
+        raise InvalidArgumentError(
+            f"config['population_seed'] must be a non-negative integer, got {seed!r}"
+        )
     pcfg = None if pop is None else PopulationConfig.from_dict(dict(pop))
-    return make_participant(participant, int(config.get("population_seed", 0)), pcfg)
+    return make_participant(participant, int(seed), pcfg)
 
 
 __all__ = [
