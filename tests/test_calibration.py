@@ -138,6 +138,8 @@ def test_calibration_command_takes_a_base_population(tmp_path, capsys):
         population_arg('{"speed": 1.0}')
     with pytest.raises(InvalidArgumentError, match="--population: cannot read"):
         population_arg(str(tmp_path / "missing.json"))
+    with pytest.raises(InvalidArgumentError, match="--population: expected a JSON object"):
+        population_arg("[1, 2]")
     (tmp_path / "list.json").write_text("[1]")
     with pytest.raises(InvalidArgumentError, match="--population: expected a JSON object"):
         population_arg(str(tmp_path / "list.json"))

@@ -150,6 +150,12 @@ def test_population_config_round_trip_and_validation():
         PopulationConfig.from_dict({"bogus": 1})
     with pytest.raises(InvalidArgumentError, match="delay_range"):
         PopulationConfig(delay_range=(0.4, 0.1))
+    # A value of the wrong type (e.g. a string in JSON) is named, not a TypeError.
+    for bad in ({"speed_median": "1.2"}, {"height_range": ["a", 2]}):
+        with pytest.raises(InvalidArgumentError, match=next(iter(bad))):
+            PopulationConfig.from_dict(bad)
+    with pytest.raises(InvalidArgumentError, match="OperatorParams.delay_s must be a number"):
+        OperatorParams.from_dict({"delay_s": "0.2"})
     with pytest.raises(InvalidArgumentError, match="n must be"):
         make_population(0, 0)
 

@@ -101,6 +101,10 @@ class PopulationConfig:
         for f in fields(self):
             v = getattr(self, f.name)
             vals = v if isinstance(v, tuple) else (v,)
+            if not all(isinstance(x, numbers.Real) for x in vals):
+                raise InvalidArgumentError(
+                    f"PopulationConfig.{f.name} must be a number or a (low, high) pair, got {v!r}"
+                )
             if not all(math.isfinite(x) and x >= 0.0 for x in vals):
                 raise InvalidArgumentError(f"PopulationConfig.{f.name} must be finite and >= 0")
             if isinstance(v, tuple) and (len(v) != 2 or v[0] > v[1]):
@@ -204,7 +208,7 @@ def population_arg(text: str) -> PopulationConfig:
     keep their defaults, unknown ones are an error.
     """
     source = text
-    if not text.lstrip().startswith("{"):
+    if not text.lstrip().startswith(("{", "[", '"')):
         try:
             source = Path(text).read_text()
         except OSError as e:

@@ -27,6 +27,7 @@ flight time (:mod:`sasc.operators.skill`).
 from __future__ import annotations
 
 import math
+import numbers
 import random
 from collections import deque
 from collections.abc import Sequence
@@ -148,6 +149,8 @@ class OperatorParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
+            if not isinstance(v, numbers.Real):
+                raise InvalidArgumentError(f"OperatorParams.{f.name} must be a number, got {v!r}")
             if not math.isfinite(v):
                 raise InvalidArgumentError(f"OperatorParams.{f.name} must be finite, got {v}")
         positive: tuple[str, ...] = ("delay_s", "lapse_s", "cruise_speed", "max_tilt_deg")
