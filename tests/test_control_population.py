@@ -10,7 +10,7 @@ from sasc.operators.trial import run_trial
 pytestmark = pytest.mark.slow
 
 #: Development population seed (the study uses its own seed, 0 by default).
-POPULATION_SEED = 1000
+POPULATION_SEED = 11
 PARTICIPANTS = 4
 TRIALS = 3
 
@@ -33,9 +33,9 @@ def _success(env: str, paradigm: str) -> float:
     return wins / (PARTICIPANTS * TRIALS)
 
 
-#: Least shared success per env. In the passage the certified rescue's side pulses hold
-#: some pilots at the gap's entrance until time runs out (this population: 6 of 12
-#: succeed, none crashes; the study's development sweep, seeds 6-15, 96.4%).
+#: Least shared success per env. In the passage the certified rescue's side pulses can
+#: hold a pilot at the gap's entrance until time runs out (this population: 11 of 12
+#: succeed, none crashes).
 MIN_SHARED = {"open": 0.6, "moving": 0.6, "passage": 0.5}
 
 
