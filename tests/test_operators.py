@@ -432,3 +432,38 @@ def test_engine_power_is_the_cores_rule_bit_for_bit():
             ps = float(np.sign(side) * min(abs(side), 1.0)) if abs(side) > 0.5 else 0.0
             assert _sasc.action_to_engine(main, side) == engine_power(main, side) == (pm, ps)
             assert box2d_engine(np.array([main, side])).tolist() == [pm, ps]
+
+
+@pytest.mark.slow
+def test_a_near_ideal_pilot_flies_longer_paths_than_the_papers_passage_mean():
+    # Why the passage's Table 1 path target (28.3 +- 0.8 m) is out of reach for any model
+    # of people in this env: a calm pilot with a short delay, no noise or lapses, true
+    # beliefs, the internal model and side taps, cruising at 3 m/s, flies about 3 m more
+    # than the straight line from start to finish, most of it in the first 3 s,
+    # recovering from Gymnasium's random initial push. Its mean path is above the paper's
+    # passage mean + 1 sd; in the open world it is within the paper's 30.0 +- 2.4 m.
+    from sasc.operators.trial import fly_layout, trial_core
+
+    calm = {"motor_noise": 0.0, "bang_bang": 0.0, "lapse_rate": 0.0, "overgain": 1.0}
+    calm |= {"a_main_belief": 1.0, "b_side_belief": 1.0, "delay_s": 0.15, "anticipation": 1.0}
+    calm |= {"internal_model": True, "tap_threshold": 0.15, "cruise_height": 5.0}
+    calm |= {"cruise_speed": 3.0}
+    paths, first_3s = {}, []
+    for env in ("open", "passage"):
+        core = trial_core(env)
+        paths[env] = []
+        for seed in range(1, 11):
+            outcome, traj = fly_layout(core, SimulatedOperator(OperatorParams(**calm)), seed, 60.0)
+            if outcome != "success":
+                continue
+            s, t = traj["states"], traj["t"]
+            step = np.hypot(np.diff(s[:, 0]), np.diff(s[:, 1]))
+            paths[env].append(step.sum())
+            straight = np.hypot(*(s[-1, :2] - s[0, :2]))
+            early = step[t[:-1] < 3.0].sum() - np.hypot(*(s[t <= 3.0][-1, :2] - s[0, :2]))
+            first_3s.append((step.sum() - straight, early))
+        assert len(paths[env]) >= 8, env
+    assert np.mean(paths["passage"]) > 28.3 + 0.8, paths["passage"]
+    assert np.mean(paths["open"]) < 30.0 + 2.4, paths["open"]
+    excess, early = np.mean(first_3s, axis=0)
+    assert 2.0 < excess < 4.5 and early > 0.5 * excess, (excess, early)
