@@ -102,6 +102,10 @@ def test_population_option_draws_the_population_operator_from_a_given_config(tmp
     default = safety.matrix(["open"], ["population"], ["sasc"], 2, 0)
     given = safety.matrix(["open"], ["population"], ["sasc"], 2, 0, population=slow)
     assert {c.population for c in default} == {None}
+    assert (
+        safety.matrix(["open"], ["population"], ["sasc"], 2, 0, population=PopulationConfig())
+        == default
+    )
     assert {json.loads(c.population)["hesitate_range"][0] for c in given} == {8.0}
     a = safety.run_bench(tmp_path, default[:1], executor="serial", progress=False)
     b = safety.run_bench(tmp_path, given[:1], executor="serial", progress=False)

@@ -141,6 +141,9 @@ def test_internal_model_and_taps_are_set_for_the_whole_population_not_drawn():
     for bad in ({"population": "pop.json"}, {"population_seed": "3"}, {"population_seed": 2.5}):
         with pytest.raises(InvalidArgumentError, match="population"):
             participant_params(0, bad)
+    for bad in ({"participants": "p.json"}, {"participants": [3]}):
+        with pytest.raises(InvalidArgumentError, match="participants"):
+            participant_params(0, bad)
 
 
 def test_population_config_round_trip_and_validation():

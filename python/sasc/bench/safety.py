@@ -166,7 +166,10 @@ def matrix(
         raise InvalidArgumentError(
             f"population must be a PopulationConfig or None, got {type(population).__name__}"
         )
-    pop = None if population is None else json.dumps(population.to_dict(), sort_keys=True)
+    # The default config is stored as None, so its cells are the default run's cells.
+    pop = None
+    if population is not None and population != PopulationConfig():
+        pop = json.dumps(population.to_dict(), sort_keys=True)
     options = {"il_policy": il_policy}
     cells = []
     for w in worlds:

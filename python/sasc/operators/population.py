@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import math
 import numbers
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
 from typing import Any
@@ -236,13 +236,25 @@ def participant_params(participant: int, config: Mapping[str, Any] | None) -> Op
     """
     config = config or {}
     listed = config.get("participants")
+    if listed is not None and (isinstance(listed, str) or not isinstance(listed, Sequence)):
+        raise InvalidArgumentError(
+            f"config['participants'] must be a list of OperatorParams objects, got "
+            f"{type(listed).__name__}"
+        )
     if listed is not None:
         if not 0 <= participant < len(listed):
             raise InvalidArgumentError(
                 f"participant {participant} not in config['participants'] (len {len(listed)})"
             )
         p = listed[participant]
-        return p if isinstance(p, OperatorParams) else OperatorParams.from_dict(dict(p))
+        if isinstance(p, OperatorParams):
+            return p
+        if not isinstance(p, Mapping):
+            raise InvalidArgumentError(
+                f"config['participants'][{participant}] must be an object of OperatorParams "
+                f"fields, got {type(p).__name__}"
+            )
+        return OperatorParams.from_dict(dict(p))
     pop = config.get("population")
     if pop is not None and not isinstance(pop, Mapping):
         raise InvalidArgumentError(
