@@ -49,7 +49,8 @@ class PopulationConfig:
         margin_range: Obstacle clearance range (m).
         aim_sd_range: Gap aiming-error std range (m).
         prior_weight_range: Seconds of flight the prior beliefs are worth.
-        practice_tau_range: Flight time over which naive flaws fade (s).
+        practice_tau_range: Practice (s, on the participant's clock) over which naive
+            flaws fade.
         anticipation_range: Naive share of the delay its anticipation leads over.
         sprint_range: Extra speed at the finish line (multiple of the cruise speed).
         dash_dist_range: Distance before the line at which it races flat out (m).
@@ -236,12 +237,12 @@ def participant_params(participant: int, config: Mapping[str, Any] | None) -> Op
     """
     config = config or {}
     listed = config.get("participants")
-    if listed is not None and (isinstance(listed, str) or not isinstance(listed, Sequence)):
-        raise InvalidArgumentError(
-            f"config['participants'] must be a list of OperatorParams objects, got "
-            f"{type(listed).__name__}"
-        )
     if listed is not None:
+        if isinstance(listed, str) or not isinstance(listed, Sequence):
+            raise InvalidArgumentError(
+                f"config['participants'] must be a list of OperatorParams objects, got "
+                f"{type(listed).__name__}"
+            )
         if not 0 <= participant < len(listed):
             raise InvalidArgumentError(
                 f"participant {participant} not in config['participants'] (len {len(listed)})"

@@ -81,7 +81,8 @@ class OperatorParams:
         a_main_belief: Prior belief of main strength as a ratio of the truth.
         b_side_belief: Prior belief of side strength as a ratio of the truth.
         prior_weight_s: Seconds of flight the prior beliefs are worth.
-        practice_tau_s: Flight time over which naive flaws fade (s).
+        practice_tau_s: Practice (s, on the ``practice_per_trial_s`` clock) over which
+            naive flaws fade.
         dodge_up: Probability it climbs over (rather than ducks under) a moving obstacle.
         wait_prob: Probability it waits for a moving obstacle instead of dodging.
         sprint: Extra speed wanted at the finish line, as a multiple of the cruise
@@ -368,10 +369,7 @@ class SimulatedOperator:
         p, rng = self.params, self._rng
         skill = self.skill
         period = self._period
-        per_trial = p.practice_per_trial_s
-        practice = math.exp(
-            -(skill.trials * per_trial if per_trial > 0.0 else skill.flight_time) / p.practice_tau_s
-        )
+        practice = practice_factor(self._practice_s(), p.practice_tau_s)
 
         # Lapses: a moment of no input, or a hand frozen on the sticks.
         if self._lapse_left > 0.0:
