@@ -113,7 +113,7 @@ def test_population_option_draws_the_population_operator_from_a_given_config(tmp
     assert "given PopulationConfig" in (tmp_path / "table.md").read_text()
     t_default = [e["time"] for e in safety.run_cell(default[0])["episodes"]]
     t_given = [e["time"] for e in safety.run_cell(given[0])["episodes"]]
-    assert t_given != t_default and t_given[0] > t_default[0] + 5.0, (t_given, t_default)
+    assert t_given != t_default and min(t_given) > 8.0, (t_given, t_default)  # past the hold
     assert a["cells"][0]["key"] == b["cells"][0]["key"]
     with pytest.raises(InvalidArgumentError, match="PopulationConfig"):
         safety.matrix(["open"], ["population"], ["sasc"], 1, 0, population={"x": 1})

@@ -19,6 +19,7 @@ from sasc.operators.calibration import (
     draw_figures,
     expected_figures,
     fly_draw,
+    knobs_arg,
     main,
     objective,
     population_arg,
@@ -134,6 +135,10 @@ def test_calibration_command_takes_a_base_population(tmp_path, capsys):
         cfg = json.loads((out_dir / "check.json").read_text())["config"]
         assert {k: cfg[k] for k in base} == base
     assert population_arg(json.dumps(base)) == PopulationConfig.from_dict(base)
+    from sasc.operators.population import POPULATIONS
+
+    assert population_arg("view-extrapolation") == POPULATIONS["view-extrapolation"]
+    assert population_arg("default") == PopulationConfig()
     with pytest.raises(InvalidArgumentError, match="unknown PopulationConfig keys"):
         population_arg('{"speed": 1.0}')
     with pytest.raises(InvalidArgumentError, match="--population: cannot read"):
@@ -143,3 +148,21 @@ def test_calibration_command_takes_a_base_population(tmp_path, capsys):
     (tmp_path / "list.json").write_text("[1]")
     with pytest.raises(InvalidArgumentError, match="--population: expected a JSON object"):
         population_arg(str(tmp_path / "list.json"))
+
+
+def test_calibration_command_fits_the_knobs_it_is_given(tmp_path, capsys):
+    # --knobs picks the fitted knobs by name (default: KNOBS), among them the height
+    # drift that the default fit leaves out; the others keep the base's values.
+    assert knobs_arg(None) == KNOBS == knobs_arg([])
+    drift = knobs_arg(["height_drift_range"])[0]
+    assert drift.field == "height_drift_range" and drift not in KNOBS
+    argv = ["--out", str(tmp_path), "--seeds", "4", "--participants", "2", "--trials", "1"]
+    argv += ["--workers", "1", "--max-evals", "3", "--no-progress"]
+    assert main([*argv, "--knobs", "height_drift_range", "speed_median"]) == 0
+    res = json.loads((tmp_path / "result.json").read_text())
+    assert set(res["x"]) == {"height_drift_range", "speed_median"}
+    assert res["settings"]["knobs"] == ["height_drift_range", "speed_median"]
+    assert res["config"]["lapse_median"] == PopulationConfig().lapse_median
+    for bad in (["speed"], ["speed_median", "speed_median"]):
+        with pytest.raises(InvalidArgumentError, match="knobs must be distinct names"):
+            knobs_arg(bad)

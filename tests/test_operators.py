@@ -117,15 +117,38 @@ def test_over_control_trait_is_lognormal_and_drawn_with_common_random_numbers():
         assert (b.tight_gain - 1.0) * cfg.tight_gain_median == pytest.approx(a.tight_gain - 1.0)
 
 
-def test_internal_model_and_taps_are_set_for_the_whole_population_not_drawn():
-    # Off in the calibrated population; switched on, every participant gets them and
-    # every drawn trait keeps its value (no random number is used for them).
+def test_height_drift_is_drawn_last_and_off_in_the_view_extrapolation_population():
+    # A range draws the height drift uniformly, last, so every other trait keeps its
+    # random numbers; the view-extrapolation population has none.
     from dataclasses import replace
 
-    base = make_population(20, 3)
+    from sasc.operators.population import POPULATIONS
+
+    cfg = PopulationConfig()
+    drifting = make_population(50, 3)
+    still = make_population(50, 3, replace(cfg, height_drift_range=(0.0, 0.0)))
+    drifts = np.array([p.height_drift for p in drifting])
+    lo, hi = cfg.height_drift_range
+    assert drifts.min() >= lo and drifts.max() <= hi and np.std(drifts) > 0.05
+    for a, b in zip(still, drifting, strict=True):
+        assert replace(b, height_drift=0.0) == a
+    assert all(p.height_drift == 0.0 for p in make_population(20, 3, POPULATIONS["view-extrapolation"]))
+
+
+def test_internal_model_and_taps_are_set_for_the_whole_population_not_drawn():
+    # On in the calibrated population, off in the view-extrapolation one; either way
+    # every participant gets the same and every drawn trait keeps its value (no random
+    # number is used for them).
+    from dataclasses import replace
+
+    from sasc.operators.population import POPULATIONS
+
+    view = POPULATIONS["view-extrapolation"]
+    base = make_population(20, 3, view)
     assert not any(p.internal_model or p.tap_threshold for p in base)
     assert not any(p.practice_per_trial_s for p in base)
-    cfg = PopulationConfig(internal_model=True, tap_threshold=0.15, practice_per_trial_s=13.0)
+    assert all(p.internal_model and p.tap_threshold == 0.15 for p in make_population(20, 3))
+    cfg = replace(view, internal_model=True, tap_threshold=0.15, practice_per_trial_s=13.0)
     assert PopulationConfig.from_dict(json.loads(json.dumps(cfg.to_dict()))) == cfg
     for a, b in zip(base, make_population(20, 3, cfg), strict=True):
         assert b.internal_model is True and b.tap_threshold == 0.15
@@ -137,6 +160,8 @@ def test_internal_model_and_taps_are_set_for_the_whole_population_not_drawn():
     opts = {"population": json.loads(json.dumps(cfg.to_dict())), "population_seed": 3}
     assert participant_params(4, opts) == make_population(20, 3, cfg)[4]
     assert participant_params(4, {"population_seed": np.int64(3)}) == make_population(20, 3)[4]
+    named = {"population": "view-extrapolation", "population_seed": 3}
+    assert participant_params(4, named) == base[4]
     # A path or a number where the JSON object belongs is named, not a TypeError.
     for bad in ({"population": "pop.json"}, {"population_seed": "3"}, {"population_seed": 2.5}):
         with pytest.raises(InvalidArgumentError, match="population"):
@@ -397,6 +422,43 @@ def test_naive_over_control_in_a_gap_overshoots_and_fades_with_practice():
         OperatorParams(tight_gain=0.5)
 
 
+def test_a_drifting_height_misjudgement_wanders_the_height_and_fades_with_practice():
+    # height_drift: the pilot's misjudgement of its own height wanders (an
+    # Ornstein-Uhlenbeck error). A calm pilot cruising at the passage's gap height
+    # wanders further off it with the trait (open world, x 12-28 m, development seeds
+    # 1-8), practice shrinks the wander back towards the calm pilot's, and in the
+    # passage, where the height matters to a fraction of a metre, it threads the gap
+    # less often.
+    from sasc.operators.trial import fly_layout, trial_core
+
+    calm = {"motor_noise": 0.0, "bang_bang": 0.0, "lapse_rate": 0.0, "overgain": 1.0}
+    calm |= {"a_main_belief": 1.0, "b_side_belief": 1.0, "aim_sd": 0.0, "margin": 0.8}
+    calm |= {"cruise_height": 7.0, "practice_tau_s": 300.0, "cruise_speed": 1.0}
+    calm |= {"internal_model": True, "tap_threshold": 0.15}
+
+    def flight(env, drift, flight_time, seed):
+        op = SimulatedOperator(OperatorParams(height_drift=drift, **calm))
+        op.skill.flight_time = flight_time
+        return fly_layout(trial_core(env), op, seed, 60.0)
+
+    def wander(drift, flight_time):
+        sds = []
+        for seed in range(1, 9):
+            s = flight("open", drift, flight_time, seed)[1]["states"]
+            sds.append(np.std(s[(s[:, 0] > 12.0) & (s[:, 0] < 28.0), 1]))
+        return float(np.mean(sds))
+
+    still, naive, practised = wander(0.0, 0.0), wander(1.0, 0.0), wander(1.0, 1e5)
+    assert naive > 1.4 * still and practised < 0.75 * naive, (still, naive, practised)
+
+    def passes(drift):
+        return sum(flight("passage", drift, 0.0, seed)[0] == "success" for seed in range(1, 9))
+
+    assert passes(1.5) < passes(0.0)
+    with pytest.raises(InvalidArgumentError, match="height_drift"):
+        OperatorParams(height_drift=-0.1)
+
+
 def test_operator_state_round_trip():
     op = SimulatedOperator(make_participant(0, 0))
     op.observe(Transition((0, 5, 0, 0, 0, 0), (1.0, 0.9), (0, 5, 0, 0, 0.17, -0.09)))
@@ -445,6 +507,7 @@ def test_a_near_ideal_pilot_flies_longer_paths_than_the_papers_passage_mean():
     # than the straight line from start to finish, most of it in the first 3 s,
     # recovering from Gymnasium's random initial push. Its mean path is above the paper's
     # passage mean + 1 sd; in the open world it is within the paper's 30.0 +- 2.4 m.
+    from sasc import _sasc
     from sasc.operators.trial import fly_layout, trial_core
 
     calm = {"motor_noise": 0.0, "bang_bang": 0.0, "lapse_rate": 0.0, "overgain": 1.0}
@@ -470,3 +533,15 @@ def test_a_near_ideal_pilot_flies_longer_paths_than_the_papers_passage_mean():
     assert np.mean(paths["open"]) < 30.0 + 2.4, paths["open"]
     excess, early = np.mean(first_3s, axis=0)
     assert 2.0 < excess < 4.5 and early > 0.5 * excess, (excess, early)
+    # Without the push (initial_random 0) the same pilot's passage paths spread by
+    # under the paper's 0.8 m sd (3.1 m with it), 1.4 m over the straight line.
+    calm_start = json.dumps({"physics": {"initial_random": 0.0}})
+    core = _sasc.LanderCore(_sasc.preset_layout("passage"), calm_start)
+    still = []
+    for seed in range(1, 11):
+        outcome, traj = fly_layout(core, SimulatedOperator(OperatorParams(**calm)), seed, 60.0)
+        if outcome == "success":
+            s = traj["states"]
+            still.append(np.hypot(np.diff(s[:, 0]), np.diff(s[:, 1])).sum())
+    assert len(still) >= 8 and np.std(still) < 0.8 < np.std(paths["passage"]), still
+    assert 28.3 + 0.8 < np.mean(still) < np.mean(paths["passage"]) - 1.0, still

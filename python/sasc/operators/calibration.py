@@ -113,6 +113,23 @@ KNOBS: tuple[Knob, ...] = (
     Knob("hesitate_range", 0.0, 10.0, 2.0),
     Knob("tight_gain_median", 0.0, 12.0),
 )
+#: Every knob ``--knobs`` may name: the default fit's, and the drifting height
+#: misjudgement (``height_drift_range``, off in the calibrated population).
+ALL_KNOBS: dict[str, Knob] = {
+    k.field: k for k in (*KNOBS, Knob("height_drift_range", 0.0, 1.5, 0.25))
+}
+
+
+def knobs_arg(names: Sequence[str] | None) -> tuple[Knob, ...]:
+    """The knobs named (all of :data:`KNOBS` when None or empty), in that order."""
+    if not names:
+        return KNOBS
+    unknown = [n for n in names if n not in ALL_KNOBS]
+    if unknown or len(set(names)) != len(names):
+        raise InvalidArgumentError(
+            f"knobs must be distinct names among {sorted(ALL_KNOBS)}, got {list(names)}"
+        )
+    return tuple(ALL_KNOBS[n] for n in names)
 
 
 def fly_draw(
@@ -455,6 +472,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--max-evals", type=int, default=40)
     ap.add_argument("--check", action="store_true", help="evaluate the base config only")
     ap.add_argument(
+        "--knobs",
+        nargs="+",
+        default=None,
+        help=f"the knobs to fit (default: all of KNOBS); any of {', '.join(ALL_KNOBS)}",
+    )
+    ap.add_argument(
         "--population",
         default=None,
         help="base config (start of the fit, or what --check evaluates): a JSON object of "
@@ -466,6 +489,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
     seeds = a.seeds if a.seeds else list(DEVELOPMENT_SEEDS[: a.draws])
+    knobs = knobs_arg(a.knobs)
     base = PopulationConfig() if a.population is None else population_arg(a.population)
     out = Path(a.out)
     with make_executor(a.executor, a.workers, a.address) as ex:
@@ -475,8 +499,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             result: dict[str, Any] = {"config": base.to_dict(), "expected": exp}
             result["objective"] = objective(exp)
         else:
-            result = calibrate(ev, base, max_evals=a.max_evals, progress=not a.no_progress)
+            result = calibrate(ev, base, knobs, a.max_evals, progress=not a.no_progress)
     result["settings"] = {"seeds": seeds, "participants": a.participants, "trials": a.trials}
+    result["settings"]["knobs"] = [k.field for k in knobs]
     result["residuals"] = residuals(result["expected"])
     name = "check.json" if a.check else "result.json"
     atomic_write_bytes(out / name, json.dumps(result, indent=1).encode())
@@ -492,6 +517,7 @@ if __name__ == "__main__":
 
 
 __all__ = [
+    "ALL_KNOBS",
     "KNOBS",
     "SUCCESS_SCALE",
     "TABLE1_TARGETS",
@@ -504,6 +530,7 @@ __all__ = [
     "draw_figures",
     "expected_figures",
     "fly_draw",
+    "knobs_arg",
     "main",
     "naive_user_block",
     "objective",

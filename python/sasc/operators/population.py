@@ -59,9 +59,11 @@ class PopulationConfig:
         tight_gain_median: Median of ``tight_gain - 1`` (naive over-control of height
             while threading a gap).
         tight_gain_logsd: Log-sd of ``tight_gain - 1``.
+        height_drift_range: Range of the naive sd of the drifting height misjudgement
+            (m, ``OperatorParams.height_drift``; (0, 0): none, the calibrated default).
         internal_model: Every participant anticipates with an internal model of its own
-            commands (``OperatorParams.internal_model``; off in the calibrated
-            population, docs/operators.md says why).
+            commands (``OperatorParams.internal_model``; on in the calibrated population,
+            off in ``POPULATIONS["view-extrapolation"]``).
         tap_threshold: Every participant's ``OperatorParams.tap_threshold`` (0: no
             side taps).
         practice_per_trial_s: Every participant's practice clock
@@ -70,11 +72,11 @@ class PopulationConfig:
 
     overgain_median: float = 0.1
     overgain_logsd: float = 0.5
-    lapse_median: float = 0.095013
+    lapse_median: float = 0.124114
     lapse_logsd: float = 0.5
     noise_median: float = 0.15
     noise_logsd: float = 0.4
-    speed_median: float = 1.807766
+    speed_median: float = 1.109552
     speed_logsd: float = 0.3
     side_belief_median: float = 0.8
     side_belief_logsd: float = 0.25
@@ -82,21 +84,22 @@ class PopulationConfig:
     bang_bang_max: float = 0.4
     delay_range: tuple[float, float] = (0.15, 0.35)
     tilt_range: tuple[float, float] = (20.0, 40.0)
-    height_range: tuple[float, float] = (6.153942, 11.153942)
+    height_range: tuple[float, float] = (6.158226, 11.158226)
     margin_range: tuple[float, float] = (0.4, 1.2)
-    aim_sd_range: tuple[float, float] = (1.237941, 2.237941)
+    aim_sd_range: tuple[float, float] = (1.977847, 2.977847)
     prior_weight_range: tuple[float, float] = (30.0, 120.0)
     practice_tau_range: tuple[float, float] = (300.0, 900.0)
     anticipation_range: tuple[float, float] = (0.0, 0.6)
     sprint_range: tuple[float, float] = (0.0, 1.5)
-    dash_dist_range: tuple[float, float] = (9.961108, 25.961108)
-    dash_tilt_range: tuple[float, float] = (42.270646, 82.270646)
-    hesitate_range: tuple[float, float] = (0.0, 3.127238)
-    tight_gain_median: float = 5.14101
+    dash_dist_range: tuple[float, float] = (9.433021, 25.433021)
+    dash_tilt_range: tuple[float, float] = (41.623169, 81.623169)
+    hesitate_range: tuple[float, float] = (0.0, 3.187236)
+    tight_gain_median: float = 10.598308
     tight_gain_logsd: float = 0.5
-    internal_model: bool = False
-    tap_threshold: float = 0.0
-    practice_per_trial_s: float = 0.0
+    height_drift_range: tuple[float, float] = (0.172838, 0.672838)
+    internal_model: bool = True
+    tap_threshold: float = 0.15
+    practice_per_trial_s: float = 13.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -122,6 +125,41 @@ class PopulationConfig:
             k: tuple(v) if isinstance(v, list) else v for k, v in known_fields(cls, d).items()
         }
         return replace(cls(), **values)
+
+
+#: Named populations, for ``--population NAME`` and ``--option population=NAME``:
+#: ``default`` is the calibrated :class:`PopulationConfig`; ``view-extrapolation`` is
+#: the one whose pilots extrapolate what they see instead of running an internal model,
+#: without side taps, on the flight-time practice clock and without the height drift,
+#: fitted by the same calibration on the same development draws (docs/operators.md,
+#: "Other populations").
+POPULATIONS: dict[str, PopulationConfig] = {
+    "default": PopulationConfig(),
+    "view-extrapolation": PopulationConfig(
+        lapse_median=0.095013,
+        speed_median=1.807766,
+        height_range=(6.153942, 11.153942),
+        aim_sd_range=(1.237941, 2.237941),
+        dash_dist_range=(9.961108, 25.961108),
+        dash_tilt_range=(42.270646, 82.270646),
+        hesitate_range=(0.0, 3.127238),
+        tight_gain_median=5.14101,
+        height_drift_range=(0.0, 0.0),
+        internal_model=False,
+        tap_threshold=0.0,
+        practice_per_trial_s=0.0,
+    ),
+}
+
+
+def named_population(name: str, what: str) -> PopulationConfig:
+    """The population of :data:`POPULATIONS` called ``name``; ``what`` names the option."""
+    if name not in POPULATIONS:
+        raise InvalidArgumentError(
+            f"{what}: unknown population {name!r}; expected one of {sorted(POPULATIONS)} or "
+            "a JSON object of PopulationConfig fields"
+        )
+    return POPULATIONS[name]
 
 
 def make_participant(
@@ -177,6 +215,7 @@ def make_participant(
         dash_tilt_deg=min(90.0, uni(c.dash_tilt_range)),
         hesitate_s=uni(c.hesitate_range),
         tight_gain=1.0 + logn(c.tight_gain_median, c.tight_gain_logsd),
+        height_drift=uni(c.height_drift_range),
         # Not drawn: the same for every participant.
         internal_model=bool(c.internal_model),
         tap_threshold=c.tap_threshold,
@@ -203,11 +242,14 @@ def make_population(
 
 
 def population_arg(text: str) -> PopulationConfig:
-    """A :class:`PopulationConfig` from a JSON object or the path of a file holding one.
+    """A :class:`PopulationConfig` from a name of :data:`POPULATIONS`, a JSON object or
+    the path of a file holding one.
 
     The commands' ``--population`` (calibration, ``sasc bench safety``): missing fields
     keep their defaults, unknown ones are an error.
     """
+    if text in POPULATIONS:
+        return POPULATIONS[text]
     source = text
     if not text.lstrip().startswith(("{", "[", '"')):
         try:
@@ -230,7 +272,7 @@ def participant_params(participant: int, config: Mapping[str, Any] | None) -> Op
         participant: Participant index.
         config: May hold ``participants`` (list of :class:`OperatorParams` dicts),
             ``population_seed`` (int, default 0) and ``population`` (a
-            :class:`PopulationConfig` dict).
+            :class:`PopulationConfig` dict, or a name of :data:`POPULATIONS`).
 
     Returns:
         The participant's traits.
@@ -257,10 +299,13 @@ def participant_params(participant: int, config: Mapping[str, Any] | None) -> Op
             )
         return OperatorParams.from_dict(dict(p))
     pop = config.get("population")
+    if isinstance(pop, str):
+        pop = named_population(pop, "config['population']").to_dict()
     if pop is not None and not isinstance(pop, Mapping):
         raise InvalidArgumentError(
-            "config['population'] must be a JSON object of PopulationConfig fields, got "
-            f"{type(pop).__name__} {pop!r} (command line: --option population='{{...}}')"
+            "config['population'] must be a JSON object of PopulationConfig fields or a "
+            f"name of {sorted(POPULATIONS)}, got {type(pop).__name__} {pop!r} (command "
+            "line: --option population='{...}')"
         )
     seed = config.get("population_seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
@@ -272,9 +317,11 @@ def participant_params(participant: int, config: Mapping[str, Any] | None) -> Op
 
 
 __all__ = [
+    "POPULATIONS",
     "PopulationConfig",
     "make_participant",
     "make_population",
+    "named_population",
     "participant_params",
     "population_arg",
 ]

@@ -108,6 +108,14 @@ class OperatorParams:
             the gap to its far end): a precision task makes people over-control, and
             with their delay the stiffer loop overshoots and oscillates (a pilot-induced
             oscillation); fades with practice.
+        height_drift: Naive sd (m) of a slowly drifting misjudgement of its own height
+            (an Ornstein-Uhlenbeck error with correlation time ``_DRIFT_TAU_S``, added to
+            the height it sees): people estimate their position with an error that
+            wanders over seconds (the estimation error of the optimal-control model of
+            the human operator, which filters noisy observations). It is there in
+            every world; only where the height matters to a fraction of a metre, in a
+            gap, does it make the pilot fail. Shrinks with practice to 30% (as the aim
+            through a gap); 0 = none.
         practice_per_trial_s: Practice clock. 0: practice is the airborne flight time
             flown so far. > 0: every trial flown counts as this many seconds of
             practice whatever its length, and practice does not advance within a
@@ -143,6 +151,7 @@ class OperatorParams:
     dash_tilt_deg: float = 45.0
     hesitate_s: float = 0.0
     tight_gain: float = 1.0
+    height_drift: float = 0.0
     internal_model: bool = False
     tap_threshold: float = 0.0
     practice_per_trial_s: float = 0.0
@@ -169,10 +178,10 @@ class OperatorParams:
             raise InvalidArgumentError("OperatorParams.tick_steps must be >= 1")
         if self.overgain < 1.0 or self.tight_gain < 1.0:
             raise InvalidArgumentError("overgain and tight_gain must be >= 1")
-        if self.motor_noise < 0 or self.lapse_rate < 0 or self.practice_per_trial_s < 0:
-            raise InvalidArgumentError(
-                "motor_noise, lapse_rate and practice_per_trial_s must be >= 0"
-            )
+        nonneg = ("motor_noise", "lapse_rate", "practice_per_trial_s", "height_drift")
+        for name in nonneg:
+            if getattr(self, name) < 0.0:
+                raise InvalidArgumentError(f"OperatorParams.{name} must be >= 0")
         if self.dash_dist < 0.0 or self.dash_tilt_deg > 90.0 or self.hesitate_s < 0.0:
             raise InvalidArgumentError(
                 "dash_dist and hesitate_s must be >= 0 and dash_tilt_deg <= 90"
@@ -199,6 +208,9 @@ _DASH_SPEED = 40.0  # m/s wanted in the dash to the line: "flat out", never reac
 _DASH_FLOOR_M = 2.0  # m above the ground below which the dive gives way to holding height
 _DASH_FLOOR_S = 0.5  # s of its descent rate added to that floor
 _TIGHT_LEAD_M = 4.0  # m before a gap at which the precision task (tight_gain) begins
+# Correlation time of the drifting height misjudgement (height_drift): seconds, the
+# time scale over which people's position estimates wander (not fitted).
+_DRIFT_TAU_S = 2.0
 # A tap: the smallest side stick that lights a side engine (Gymnasium fires it above
 # |side| = 0.5, at that power), and a margin the pilot pushes past it.
 _TAP_STICK = 0.55
@@ -230,6 +242,8 @@ class SimulatedOperator:
         self._period = params.tick_steps * DT
         self._tilt_max = math.radians(params.max_tilt_deg)
         self._dash_tilt = math.radians(params.dash_tilt_deg)
+        self._drift_keep = math.exp(-self._period / _DRIFT_TAU_S)
+        self._drift = 0.0  # the height misjudgement, in units of its sd
         self._step = 0
         self._cmd = (-1.0, 0.0)
         self._lapse_left = 0.0
@@ -279,6 +293,10 @@ class SimulatedOperator:
         self._dodge = None
         self._waits = self._rng.random() < p.wait_prob
         self._up = self._rng.random() < p.dodge_up
+        # The height misjudgement starts from its stationary distribution (unit sd;
+        # scaled by the trait and practice where it is used). Drawn only when the
+        # trait is on, so pilots without it keep their random numbers.
+        self._drift = self._rng.gauss(0.0, 1.0) if p.height_drift > 0.0 else 0.0
 
     def _plan(self) -> Route:
         """The route from the start, with a fresh aiming error through the gaps."""
@@ -412,6 +430,12 @@ class SimulatedOperator:
             x += vx * lead
             y += vy * lead
             th += om * lead
+        drift = p.height_drift
+        if drift > 0.0:
+            # Where it thinks it is: the misjudgement wanders (Ornstein-Uhlenbeck).
+            keep = self._drift_keep
+            self._drift = keep * self._drift + math.sqrt(1.0 - keep * keep) * rng.gauss(0.0, 1.0)
+            y += drift * (0.3 + 0.7 * practice) * self._drift
         route = self._route
         assert route is not None  # command() refuses to run before reset() planned one
         y_ref, slope = route.height(x)
