@@ -34,8 +34,8 @@ def _success(env: str, paradigm: str) -> float:
 
 
 #: Least shared success per env. In the passage the certified rescue's side pulses can
-#: hold a pilot at the gap's entrance until time runs out (this population: 11 of 12
-#: succeed, none crashes).
+#: hold a pilot at the gap's entrance until time runs out (this population: 8 of 12
+#: succeed, none crashes; the view-extrapolation population's 11 of 12).
 MIN_SHARED = {"open": 0.6, "moving": 0.6, "passage": 0.5}
 
 

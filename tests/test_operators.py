@@ -132,7 +132,9 @@ def test_height_drift_is_drawn_last_and_off_in_the_view_extrapolation_population
     assert drifts.min() >= lo and drifts.max() <= hi and np.std(drifts) > 0.05
     for a, b in zip(still, drifting, strict=True):
         assert replace(b, height_drift=0.0) == a
-    assert all(p.height_drift == 0.0 for p in make_population(20, 3, POPULATIONS["view-extrapolation"]))
+    assert all(
+        p.height_drift == 0.0 for p in make_population(20, 3, POPULATIONS["view-extrapolation"])
+    )
 
 
 def test_internal_model_and_taps_are_set_for_the_whole_population_not_drawn():

@@ -98,8 +98,9 @@ def register(subparsers) -> None:
     p.add_argument(
         "--population",
         default=None,
-        help="the population operator's PopulationConfig: a JSON object of its fields or "
-        "a file holding one (missing fields keep the calibrated defaults)",
+        help="the population operator's PopulationConfig: a name of "
+        "sasc.operators.POPULATIONS (default, view-extrapolation), a JSON object of its "
+        "fields or a file holding one (missing fields keep the calibrated defaults)",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_safety)

@@ -8,6 +8,7 @@ from __future__ import annotations
 from sasc.operators.base import CoreOperator, Operator, Transition, engine_power, visible_info
 from sasc.operators.episode import fly, fly_layout
 from sasc.operators.population import (
+    POPULATIONS,
     PopulationConfig,
     make_participant,
     make_population,
@@ -19,6 +20,7 @@ from sasc.operators.trial import run_trial
 from sasc.operators.trial_env import make_env
 
 __all__ = [
+    "POPULATIONS",
     "CoreOperator",
     "Operator",
     "OperatorParams",

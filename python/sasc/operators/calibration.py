@@ -480,8 +480,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument(
         "--population",
         default=None,
-        help="base config (start of the fit, or what --check evaluates): a JSON object of "
-        "PopulationConfig fields or a path to one; missing fields keep their defaults",
+        help="base config (start of the fit, or what --check evaluates): a name of "
+        "POPULATIONS, a JSON object of PopulationConfig fields or a path to one; missing "
+        "fields keep their defaults",
     )
     ap.add_argument("--executor", choices=("local", "ray"), default="local")
     ap.add_argument("--workers", type=int, default=None)
