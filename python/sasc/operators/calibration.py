@@ -114,7 +114,8 @@ KNOBS: tuple[Knob, ...] = (
     Knob("tight_gain_median", 0.0, 12.0),
 )
 #: Every knob ``--knobs`` may name: the default fit's, and the drifting height
-#: misjudgement (``height_drift_range``, off in the calibrated population).
+#: misjudgement (``height_drift_range``; the calibrated population's was fitted with
+#: ``--knobs tight_gain_median height_drift_range aim_sd_range``, docs/operators.md).
 ALL_KNOBS: dict[str, Knob] = {
     k.field: k for k in (*KNOBS, Knob("height_drift_range", 0.0, 1.5, 0.25))
 }

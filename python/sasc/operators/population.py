@@ -60,7 +60,8 @@ class PopulationConfig:
             while threading a gap).
         tight_gain_logsd: Log-sd of ``tight_gain - 1``.
         height_drift_range: Range of the naive sd of the drifting height misjudgement
-            (m, ``OperatorParams.height_drift``; (0, 0): none, the calibrated default).
+            (m, ``OperatorParams.height_drift``; (0, 0): none, as in
+            ``POPULATIONS["view-extrapolation"]``).
         internal_model: Every participant anticipates with an internal model of its own
             commands (``OperatorParams.internal_model``; on in the calibrated population,
             off in ``POPULATIONS["view-extrapolation"]``).
@@ -299,9 +300,7 @@ def participant_params(participant: int, config: Mapping[str, Any] | None) -> Op
             )
         return OperatorParams.from_dict(dict(p))
     pop = config.get("population")
-    if isinstance(pop, str):
-        pop = named_population(pop, "config['population']").to_dict()
-    if pop is not None and not isinstance(pop, Mapping):
+    if pop is not None and not isinstance(pop, (str, Mapping)):
         raise InvalidArgumentError(
             "config['population'] must be a JSON object of PopulationConfig fields or a "
             f"name of {sorted(POPULATIONS)}, got {type(pop).__name__} {pop!r} (command "
@@ -312,7 +311,11 @@ def participant_params(participant: int, config: Mapping[str, Any] | None) -> Op
         raise InvalidArgumentError(
             f"config['population_seed'] must be a non-negative integer, got {seed!r}"
         )
-    pcfg = None if pop is None else PopulationConfig.from_dict(dict(pop))
+    pcfg: PopulationConfig | None = None
+    if isinstance(pop, str):
+        pcfg = named_population(pop, "config['population']")
+    elif pop is not None:
+        pcfg = PopulationConfig.from_dict(dict(pop))
     return make_participant(participant, int(seed), pcfg)
 
 

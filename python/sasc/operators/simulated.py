@@ -211,9 +211,17 @@ _TIGHT_LEAD_M = 4.0  # m before a gap at which the precision task (tight_gain) b
 # Correlation time of the drifting height misjudgement (height_drift): seconds, the
 # time scale over which people's position estimates wander (not fitted).
 _DRIFT_TAU_S = 2.0
+# Share of a precision flaw (the aim through a gap, the height misjudgement) that a
+# practised pilot keeps (not fitted).
+_PRACTISED_SHARE = 0.3
 # A tap: the smallest side stick that lights a side engine (Gymnasium fires it above
 # |side| = 0.5, at that power), and a margin the pilot pushes past it.
 _TAP_STICK = 0.55
+
+
+def _precision_left(practice: float) -> float:
+    """The share of a precision flaw left at ``practice`` (a practice_factor, 1 -> 0)."""
+    return _PRACTISED_SHARE + (1.0 - _PRACTISED_SHARE) * practice
 
 
 class SimulatedOperator:
@@ -309,9 +317,9 @@ class SimulatedOperator:
             p.cruise_height,
             self._static,
             p.margin,
-            # Aim through gaps sharpens with practice (to 30% of the naive error).
+            # Aim through gaps sharpens with practice (to _PRACTISED_SHARE of the naive error).
             aim_offset=self._rng.gauss(0.0, p.aim_sd)
-            * (0.3 + 0.7 * practice_factor(self._practice_s(), p.practice_tau_s)),
+            * _precision_left(practice_factor(self._practice_s(), p.practice_tau_s)),
         )
 
     def _practice_s(self) -> float:
@@ -435,7 +443,7 @@ class SimulatedOperator:
             # Where it thinks it is: the misjudgement wanders (Ornstein-Uhlenbeck).
             keep = self._drift_keep
             self._drift = keep * self._drift + math.sqrt(1.0 - keep * keep) * rng.gauss(0.0, 1.0)
-            y += drift * (0.3 + 0.7 * practice) * self._drift
+            y += drift * _precision_left(practice) * self._drift
         route = self._route
         assert route is not None  # command() refuses to run before reset() planned one
         y_ref, slope = route.height(x)
