@@ -156,6 +156,9 @@ def test_calibration_command_fits_the_knobs_it_is_given(tmp_path, capsys):
     assert knobs_arg(None) == KNOBS == knobs_arg([])
     drift = knobs_arg(["height_drift_range"])[0]
     assert drift.field == "height_drift_range" and drift not in KNOBS
+    for k in knobs_arg(["wait_prob_range", "margin_range"]):
+        lo, hi = getattr(k.set(PopulationConfig(), k.high), k.field)
+        assert hi - lo == pytest.approx(2 * k.half_width) and k not in KNOBS
     argv = ["--out", str(tmp_path), "--seeds", "4", "--participants", "2", "--trials", "1"]
     argv += ["--workers", "1", "--max-evals", "3", "--no-progress"]
     assert main([*argv, "--knobs", "height_drift_range", "speed_median"]) == 0

@@ -263,6 +263,42 @@ def test_operator_climbs_over_an_oncoming_obstacle():
     assert climb > calm  # more main thrust: it climbs
 
 
+def test_a_waiting_pilot_steps_out_of_the_obstacles_way_and_loses_time():
+    # wait_aside: a calm pilot that waits for the moving world's obstacles (which come
+    # at its height) holds its x at the height a dodger would take until each has
+    # passed: it is not hit, and its crossings take longer than a dodger's on the move.
+    # Hovering where it is (wait_aside False, both named populations' waiting) puts it
+    # in the obstacle's path. Development seeds 1-6.
+    from sasc.operators.trial import fly_layout, trial_core
+
+    calm = {"motor_noise": 0.0, "bang_bang": 0.0, "lapse_rate": 0.0, "overgain": 1.0}
+    calm |= {"a_main_belief": 1.0, "b_side_belief": 1.0, "margin": 0.8, "cruise_height": 7.0}
+    calm |= {"cruise_speed": 1.5, "internal_model": True, "tap_threshold": 0.15}
+
+    def flights(**traits):
+        op = SimulatedOperator(OperatorParams(**calm, **traits))
+        runs = [fly_layout(trial_core("moving"), op, seed, 60.0) for seed in range(1, 7)]
+        return [o for o, _ in runs], [float(traj["t"][-1]) for _, traj in runs]
+
+    in_path, _ = flights(wait_prob=1.0, wait_aside=False)
+    aside, aside_t = flights(wait_prob=1.0, wait_aside=True)
+    dodging, dodging_t = flights(wait_prob=0.0)
+    assert in_path.count("crash_obstacle") >= 5, in_path
+    assert aside.count("success") >= 5 and dodging.count("success") >= 5, (aside, dodging)
+    assert np.mean(aside_t) > np.mean(dodging_t) + 5.0, (aside_t, dodging_t)
+
+
+def test_waiting_aside_is_set_for_the_whole_population_and_off_by_default():
+    from dataclasses import replace
+
+    assert not any(p.wait_aside for p in make_population(10, 3))
+    aside = make_population(10, 3, replace(PopulationConfig(), wait_aside=True))
+    assert all(p.wait_aside for p in aside)
+    assert [replace(p, wait_aside=False) for p in aside] == make_population(10, 3)
+    lo, hi = PopulationConfig().wait_prob_range
+    assert all(lo <= p.wait_prob <= hi for p in make_population(30, 3))
+
+
 def test_operator_held_back_at_a_passage_aims_afresh():
     # Held in front of a gap (the autonomy keeps replacing its input), it re-plans
     # with a new aiming error after reaim_s of no progress; progressing, it does not.

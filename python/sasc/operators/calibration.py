@@ -27,7 +27,7 @@ import itertools
 import json
 import math
 import os
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, TypeVar
@@ -40,7 +40,7 @@ from sasc.envs import ENV_IDS
 from sasc.errors import InvalidArgumentError
 from sasc.operators.episode import fly_layout
 from sasc.operators.population import PopulationConfig, make_population, population_arg
-from sasc.operators.simulated import SimulatedOperator
+from sasc.operators.simulated import OperatorParams, SimulatedOperator
 from sasc.operators.trial_env import trial_core
 from sasc.seeds import DEVELOPMENT_SEEDS, require_development
 
@@ -113,11 +113,18 @@ KNOBS: tuple[Knob, ...] = (
     Knob("hesitate_range", 0.0, 10.0, 2.0),
     Knob("tight_gain_median", 0.0, 12.0),
 )
-#: Every knob ``--knobs`` may name: the default fit's, and the drifting height
-#: misjudgement (``height_drift_range``; the calibrated population's was fitted with
-#: ``--knobs tight_gain_median height_drift_range aim_sd_range``, docs/operators.md).
+#: Every knob ``--knobs`` may name: the default fit's, the drifting height
+#: misjudgement (``height_drift_range``), how often a pilot waits for a moving obstacle
+#: (``wait_prob_range``) and the clearance it wants from obstacles (``margin_range``)
+#: (the calibrated population's fits: docs/operators.md).
 ALL_KNOBS: dict[str, Knob] = {
-    k.field: k for k in (*KNOBS, Knob("height_drift_range", 0.0, 1.5, 0.25))
+    k.field: k
+    for k in (
+        *KNOBS,
+        Knob("height_drift_range", 0.0, 1.5, 0.25),
+        Knob("wait_prob_range", 0.0, 0.8, 0.2),
+        Knob("margin_range", 0.2, 2.0, 0.4),
+    )
 }
 
 
@@ -133,6 +140,37 @@ def knobs_arg(names: Sequence[str] | None) -> tuple[Knob, ...]:
     return tuple(ALL_KNOBS[n] for n in names)
 
 
+def fly_block(
+    params: Sequence[OperatorParams], seed: int, trials_per_env: int = 10, max_time_s: float = 60.0
+) -> Iterator[tuple[OperatorParams, str, str | None, dict[str, np.ndarray]]]:
+    """Group A's user-only block, flown by ``params``: every flight as it lands.
+
+    Every participant flies ``trials_per_env`` trials per env, envs in one of the six
+    orders (cycled over participants), its skill carried across all its trials (so
+    later envs are flown with some practice, as in the paper).
+
+    Args:
+        params: The participants (``make_population(n, seed, config)``).
+        seed: Population seed (seeds the episodes); a development seed.
+        trials_per_env: Trials per env per participant (paper: 10).
+        max_time_s: Trial time limit (s).
+
+    Yields:
+        ``(participant, env key, outcome, trajectory)`` of each trial, in flying order.
+    """
+    require_development(seed, "seed")
+    if trials_per_env < 1:
+        raise InvalidArgumentError(f"trials_per_env must be >= 1, got {trials_per_env}")
+    for p in params:
+        op = SimulatedOperator(p)
+        for e_i, key in enumerate(_ORDERS[p.participant % len(_ORDERS)]):
+            core = trial_core(key)
+            for t in range(trials_per_env):
+                ep_seed = seed * 100_000 + p.participant * 1000 + e_i * 100 + t
+                outcome, traj = fly_layout(core, op, ep_seed, max_time_s)
+                yield p, key, outcome, traj
+
+
 def fly_draw(
     config: PopulationConfig | None = None,
     n: int = 10,
@@ -140,11 +178,7 @@ def fly_draw(
     trials_per_env: int = 10,
     max_time_s: float = 60.0,
 ) -> list[dict[str, dict[str, Any]]]:
-    """Group A's user-only block, flown by one population draw.
-
-    Every participant flies ``trials_per_env`` trials per env, envs in one of the six
-    orders (cycled over participants), its skill carried across all its trials (so
-    later envs are flown with some practice, as in the paper).
+    """Group A's user-only block (:func:`fly_block`), flown by one population draw.
 
     Args:
         config: Trait distributions (default: the calibrated defaults).
@@ -162,20 +196,14 @@ def fly_draw(
     require_development(seed, "seed")
     if n < 1 or trials_per_env < 1:
         raise InvalidArgumentError("n and trials_per_env must be >= 1")
-    out = []
-    for p in make_population(n, seed, config):
-        op = SimulatedOperator(p)
-        cells: dict[str, dict[str, Any]] = {k: {"wins": 0, "table1": []} for k in ENV_IDS}
-        for e_i, key in enumerate(_ORDERS[p.participant % len(_ORDERS)]):
-            core = trial_core(key)
-            for t in range(trials_per_env):
-                ep_seed = seed * 100_000 + p.participant * 1000 + e_i * 100 + t
-                outcome, traj = fly_layout(core, op, ep_seed, max_time_s)
-                if outcome == "success":
-                    m = trial_metrics(traj, outcome, clearance=traj["clearance"])
-                    cells[key]["wins"] += 1
-                    cells[key]["table1"].append([m[k] for k in TABLE1_METRICS])
-        out.append(cells)
+    params = make_population(n, seed, config)
+    out = [{k: {"wins": 0, "table1": []} for k in ENV_IDS} for _ in params]
+    for p, key, outcome, traj in fly_block(params, seed, trials_per_env, max_time_s):
+        if outcome == "success":
+            m = trial_metrics(traj, outcome, clearance=traj["clearance"])
+            cell: dict[str, Any] = out[p.participant][key]
+            cell["wins"] += 1
+            cell["table1"].append([m[k] for k in TABLE1_METRICS])
     return out
 
 
@@ -531,6 +559,7 @@ __all__ = [
     "config_at",
     "draw_figures",
     "expected_figures",
+    "fly_block",
     "fly_draw",
     "knobs_arg",
     "main",

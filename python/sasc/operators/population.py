@@ -62,6 +62,11 @@ class PopulationConfig:
         height_drift_range: Range of the naive sd of the drifting height misjudgement
             (m, ``OperatorParams.height_drift``; (0, 0): none, as in
             ``POPULATIONS["view-extrapolation"]``).
+        wait_prob_range: Range of the probability it waits for a moving obstacle rather
+            than dodging it on the move (``OperatorParams.wait_prob``).
+        wait_aside: Every participant's ``OperatorParams.wait_aside`` (a waiting pilot
+            steps out of the obstacle's way; off in the calibrated population, whose fit
+            with it on was not adopted: docs/operators.md, fit 5).
         internal_model: Every participant anticipates with an internal model of its own
             commands (``OperatorParams.internal_model``; on in the calibrated population,
             off in ``POPULATIONS["view-extrapolation"]``).
@@ -98,6 +103,8 @@ class PopulationConfig:
     tight_gain_median: float = 10.598308
     tight_gain_logsd: float = 0.5
     height_drift_range: tuple[float, float] = (0.172838, 0.672838)
+    wait_prob_range: tuple[float, float] = (0.0, 0.4)
+    wait_aside: bool = False
     internal_model: bool = True
     tap_threshold: float = 0.15
     practice_per_trial_s: float = 13.0
@@ -208,7 +215,7 @@ def make_participant(
         prior_weight_s=uni(c.prior_weight_range),
         practice_tau_s=uni(c.practice_tau_range),
         dodge_up=uni((0.4, 1.0)),
-        wait_prob=uni((0.0, 0.4)),
+        wait_prob=uni(c.wait_prob_range),
         anticipation=uni(c.anticipation_range),
         sprint=uni(c.sprint_range),
         # New traits are drawn last, so the earlier traits keep their random numbers.
@@ -218,6 +225,7 @@ def make_participant(
         tight_gain=1.0 + logn(c.tight_gain_median, c.tight_gain_logsd),
         height_drift=uni(c.height_drift_range),
         # Not drawn: the same for every participant.
+        wait_aside=bool(c.wait_aside),
         internal_model=bool(c.internal_model),
         tap_threshold=c.tap_threshold,
         practice_per_trial_s=c.practice_per_trial_s,

@@ -85,6 +85,10 @@ class OperatorParams:
             naive flaws fade.
         dodge_up: Probability it climbs over (rather than ducks under) a moving obstacle.
         wait_prob: Probability it waits for a moving obstacle instead of dodging.
+        wait_aside: A waiting pilot holds its x and steps out of the obstacle's way (to
+            the height a dodger would take) until it has passed, as people who wait for
+            a ball coming at them do; False (both named populations): it hovers where it
+            is, in the path of an obstacle that comes at its height.
         sprint: Extra speed wanted at the finish line, as a multiple of the cruise
             speed (people speed up when the line is near).
         anticipation: Naive share of its own delay it compensates by extrapolating
@@ -144,6 +148,7 @@ class OperatorParams:
     practice_tau_s: float = 200.0
     dodge_up: float = 0.7
     wait_prob: float = 0.2
+    wait_aside: bool = False
     anticipation: float = 0.5
     sprint: float = 0.5
     reaim_s: float = 6.0
@@ -256,7 +261,8 @@ class SimulatedOperator:
         self._cmd = (-1.0, 0.0)
         self._lapse_left = 0.0
         self._lapse_stuck = False
-        self._dodge: tuple[float, float] | None = None  # (target y or nan=wait, until t)
+        # (target y or nan = stay, until t, hold its x)
+        self._dodge: tuple[float, float, bool] | None = None
         self._static: list[tuple[float, float, float]] = []
         self._best_x = 0.0  # furthest x of the trial so far (m)
         self._stalled = 0.0  # flight time since it last gained a metre (s)
@@ -543,21 +549,25 @@ class SimulatedOperator:
             tc = 0.0 if w2 < 1e-9 else min(_DODGE_HORIZON_S, max(0.0, -(rx * wx + ry * wy) / w2))
             dx, dy = rx + wx * tc, ry + wy * tc
             if math.hypot(dx, dy) < r + p.margin + 1.0:
-                if self._waits:
-                    self._dodge = (math.nan, t + tc + 0.5)
+                up = cy + r + p.margin + 1.0
+                down = cy - r - p.margin - 1.0
+                ok_down = down > self._ground + 1.2
+                ok_up = up < self._ceiling - 1.0
+                target = up if (self._up and ok_up) or not ok_down else down
+                if self._waits and not p.wait_aside:
+                    self._dodge = (math.nan, t + tc + 0.5, True)
+                elif self._waits:
+                    # Held still, it waits until the obstacle has gone past it.
+                    still = 0.0 if abs(ovx) < 1e-9 else max(0.0, rx / -ovx)
+                    gone = (2.0 * r + p.margin) / max(abs(ovx), 0.5)
+                    self._dodge = (target, t + min(still, _DODGE_HORIZON_S) + gone, True)
                 else:
-                    up = cy + r + p.margin + 1.0
-                    down = cy - r - p.margin - 1.0
-                    ok_down = down > self._ground + 1.2
-                    ok_up = up < self._ceiling - 1.0
-                    target = up if (self._up and ok_up) or not ok_down else down
-                    self._dodge = (target, t + tc + (2.0 * r + p.margin) / max(abs(wx), 0.5))
+                    self._dodge = (target, t + tc + (2.0 * r + p.margin) / max(abs(wx), 0.5), False)
                 break
         if self._dodge is None:
             return y_ref, vx_ref
-        if math.isnan(self._dodge[0]):
-            return y_ref, 0.0
-        return self._dodge[0], vx_ref
+        target, _, hold = self._dodge
+        return (y_ref if math.isnan(target) else target), (0.0 if hold else vx_ref)
 
 
 __all__ = ["TRUE_A_MAIN", "TRUE_B_SIDE", "OperatorParams", "SimulatedOperator"]
