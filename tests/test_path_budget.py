@@ -33,6 +33,7 @@ def test_trial_budget_splits_the_excess_by_phase_and_sums_to_path_minus_progress
     assert b["excess/dash"] == pytest.approx(0.0, abs=0.1)
 
 
+@pytest.mark.slow
 def test_switching_flaws_off_shortens_the_open_path_and_refuses_bad_input():
     # Development seed 20, 3 participants: with no lapses, noise, bang-bang, drift or
     # hesitation the same pilots fly shorter paths in the open world.
