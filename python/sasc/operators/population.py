@@ -65,8 +65,8 @@ class PopulationConfig:
         wait_prob_range: Range of the probability it waits for a moving obstacle rather
             than dodging it on the move (``OperatorParams.wait_prob``).
         wait_aside: Every participant's ``OperatorParams.wait_aside`` (a waiting pilot
-            steps out of the obstacle's way; off in the calibrated population, whose fit
-            with it on was not adopted: docs/operators.md, fit 5).
+            steps out of the obstacle's way; off in the calibrated population, whose fits
+            with it on were not adopted: docs/operators.md, fits 5 and 6).
         internal_model: Every participant anticipates with an internal model of its own
             commands (``OperatorParams.internal_model``; on in the calibrated population,
             off in ``POPULATIONS["view-extrapolation"]``).
