@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from sasc.errors import InvalidArgumentError
-from sasc.operators.path_budget import DASH_SPEED, EARLY_S, main, path_budget, trial_budget
+from sasc.operators.path_budget import DASH_ONSET_SPEED, EARLY_S, main, path_budget, trial_budget
 
 
 def test_trial_budget_splits_the_excess_by_phase_and_sums_to_path_minus_progress():
@@ -21,7 +21,7 @@ def test_trial_budget_splits_the_excess_by_phase_and_sums_to_path_minus_progress
     x = np.where(dash, 4.0 + (t - 10.0), x)
     y = np.where(dash, 1.0, y)
     vx = np.gradient(x, t)
-    vx[dash] = DASH_SPEED + 1.0  # the dash begins where the speed first passes DASH_SPEED
+    vx[dash] = DASH_ONSET_SPEED + 1.0  # the dash begins where the speed first passes it
     states = np.zeros((len(t), 6))
     states[:, 0], states[:, 1], states[:, 3] = x, y, vx
     b = trial_budget(states, t)

@@ -193,9 +193,7 @@ def fly_draw(
     """
     from sasc.study.storage import trial_metrics  # noqa: PLC0415
 
-    require_development(seed, "seed")
-    if n < 1 or trials_per_env < 1:
-        raise InvalidArgumentError("n and trials_per_env must be >= 1")
+    # make_population checks n; fly_block checks the seed and trials_per_env.
     params = make_population(n, seed, config)
     out = [{k: {"wins": 0, "table1": []} for k in ENV_IDS} for _ in params]
     for p, key, outcome, traj in fly_block(params, seed, trials_per_env, max_time_s):

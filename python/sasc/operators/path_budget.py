@@ -6,8 +6,8 @@ of the presets is about 28 m. :func:`path_budget` flies group A's user-only bloc
 successful trial's excess over its net progress along x into three phases: the first
 ``EARLY_S`` seconds (catching Gymnasium's random initial push, settling to the cruise
 height), the cruise, and the dash to the line (from the first step faster than
-``DASH_SPEED``). With ``without`` it reflies the same draws with flaws switched off
-(:data:`FLAWS`), so each flaw's share can be read.
+``DASH_ONSET_SPEED``). With ``without`` it reflies the same draws with flaws switched
+off (:data:`FLAWS`), so each flaw's share can be read.
 
 ``python -m sasc.operators.path_budget --env open --seeds 20 21 22`` (docs/operators.md,
 "Where it falls short").
@@ -31,7 +31,7 @@ from sasc.operators.population import PopulationConfig, make_population, populat
 EARLY_S = 3.0
 #: Speed (m/s) from which a trial is in its dash: above the population's cruise speeds
 #: (median 1.1 m/s, x (1 + sprint) at the line) and far below a dash's 14-24 m/s.
-DASH_SPEED = 6.0
+DASH_ONSET_SPEED = 6.0
 #: Flaws ``without`` can switch off: the OperatorParams field and its "none" value.
 FLAWS: dict[str, float] = {
     "lapse_rate": 0.0,
@@ -60,7 +60,7 @@ def trial_budget(states: np.ndarray, t: np.ndarray) -> dict[str, float]:
     d = np.diff(states[:, :2], axis=0)
     seg = np.hypot(d[:, 0], d[:, 1])
     speed = np.hypot(states[1:, 3], states[1:, 4])
-    fast = np.flatnonzero(speed > DASH_SPEED)
+    fast = np.flatnonzero(speed > DASH_ONSET_SPEED)
     dash = np.zeros(len(seg), bool)
     dash[fast[0] if len(fast) else len(seg) :] = True
     start = (t[1:] <= EARLY_S) & ~dash
@@ -151,4 +151,4 @@ if __name__ == "__main__":
     raise SystemExit(main())
 
 
-__all__ = ["DASH_SPEED", "EARLY_S", "FLAWS", "main", "path_budget", "trial_budget"]
+__all__ = ["DASH_ONSET_SPEED", "EARLY_S", "FLAWS", "main", "path_budget", "trial_budget"]
