@@ -251,3 +251,21 @@ def test_layout_round_trip_custom_layout_and_validation_messages():
         dataclasses.replace(custom, start=StartRegion(x=(3.0, 4.0), y=(0.0, 1.0))).validate()
     with pytest.raises(ValueError, match="layout"):
         LanderEnv(layout="cave")
+
+
+@pytest.mark.parametrize("env_id", ["sasc/LanderOpen-v0", "sasc/PymunkLanderOpen-v0"])
+def test_engines_off_the_lander_falls_at_the_gravity_the_operators_assume(env_id):
+    # GRAVITY and DT are the library's one home of these physics facts (the operators'
+    # models, the scripted pilot, the pymunk twin); the core must fall at them.
+    import sasc.envs.pymunk_lander  # noqa: F401  (registers the twin's ids)
+    from sasc.envs.lander import GRAVITY
+    from sasc.operators.base import DT
+
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=0, options={"initial_state": [10.0, 12.0, 0.0, 0.0, 0.0, 0.0]})
+    vy = [obs[4]]
+    for _ in range(25):
+        obs, *_ = env.step(np.array([-1.0, 0.0], dtype=np.float32))
+        vy.append(obs[4])
+    accel = (vy[-1] - vy[0]) / (25 * DT)
+    assert accel == pytest.approx(-GRAVITY, rel=0.02)

@@ -188,6 +188,13 @@ def test_population_config_round_trip_and_validation():
         OperatorParams.from_dict({"delay_s": "0.2"})
     with pytest.raises(InvalidArgumentError, match="n must be"):
         make_population(0, 0)
+    # A share above 1 is refused by the config that holds it, not at the first draw.
+    for bad in ({"wait_prob_range": [0.5, 1.2]}, {"anticipation_range": [0, 2]}):
+        with pytest.raises(
+            InvalidArgumentError, match=rf"PopulationConfig\.{next(iter(bad))}.*\[0, 1\]"
+        ):
+            PopulationConfig.from_dict(bad)
+    assert PopulationConfig(bang_bang_max=1.5).bang_bang_max == 1.5  # capped when drawn
 
 
 def test_operator_params_validation():

@@ -14,7 +14,10 @@ from sasc.envs.info import max_obstacles, numeric_info
 from sasc.envs.layout import Layout, resolve_layout
 from sasc.envs.render import Renderer
 
+#: Steps per second of the lander envs (Gymnasium's LunarLander's 50).
 FPS = 50
+#: Gravity of the lander envs (m/s^2, downwards): Gymnasium's 10, sasc-core's default.
+GRAVITY = 10.0
 _LIMITS = _sasc.limits()
 
 

@@ -26,13 +26,11 @@ from gymnasium import spaces
 
 from sasc.envs import ENV_IDS as RAPIER_ENV_IDS
 from sasc.envs import register_ids
-from sasc.envs.lander import observation_space
+from sasc.envs.lander import FPS, GRAVITY, observation_space
 from sasc.envs.layout import Layout, resolve_layout
 from sasc.envs.reward import DEFAULT_WEIGHTS, shaping, step_reward
-from sasc.operators.base import engine_power
+from sasc.operators.base import DT, engine_power
 
-FPS = 50
-DT = 1.0 / FPS
 #: Gymnasium's lander (gymnasium/envs/box2d/lunar_lander.py), as sasc-core's lander.rs.
 SCALE = 30.0
 MAIN_ENGINE_POWER = 13.0
@@ -106,7 +104,7 @@ class PymunkLander:
         gravity: Gravity (m/s^2, negative is down).
     """
 
-    def __init__(self, ground_y: float, state: np.ndarray, gravity: float = -10.0) -> None:
+    def __init__(self, ground_y: float, state: np.ndarray, gravity: float = -GRAVITY) -> None:
         self.space = pymunk.Space()
         # Chipmunk moves bodies with the velocity of the previous step, Box2D (and
         # rapier with one substep) with the new one. Gravity is applied as an impulse

@@ -11,9 +11,10 @@ from typing import Any
 
 import numpy as np
 
+from sasc.envs.lander import GRAVITY
+
 #: Main-engine vertical acceleration per unit power (m/s^2): 13 * (4 / 30) * 50 / 4.96 kg.
 MAIN_ACCEL = 17.47
-GRAVITY = 10.0
 
 
 class ScriptedPilot:

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from sasc.envs.lander import FPS
 from sasc.human.clock import Clock
 from sasc.human.events import EventSource, InputLog, InterruptFlag
 from sasc.human.screens import Hud, ModeIndicator, Screen
@@ -27,8 +28,6 @@ from sasc.operators.episode import TrajectoryRecorder, max_steps
 from sasc.operators.human import HumanOperator
 from sasc.study.outcomes import ABORTED, TIMEOUT
 
-#: Frames per second of the flight (the env's step rate).
-FPS = round(1.0 / DT)
 #: Seconds of the 3-2-1 countdown.
 COUNTDOWN_S = 3
 #: Most env steps one frame may take to catch up with the wall clock (below 10 FPS of

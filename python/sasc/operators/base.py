@@ -22,10 +22,11 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from sasc import _sasc
+from sasc.envs.lander import FPS
 from sasc.errors import InvalidArgumentError
 
-#: Simulation step of the lander envs (Gymnasium's LunarLander runs at 50 FPS).
-DT = 0.02
+#: Simulation step of the lander envs (s).
+DT = 1.0 / FPS
 
 #: The info keys an operator may read: what a person sees on the screen.
 VISIBLE_KEYS = (

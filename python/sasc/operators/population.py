@@ -22,6 +22,10 @@ import numpy as np
 from sasc.errors import InvalidArgumentError
 from sasc.operators.simulated import OperatorParams, known_fields
 
+# Config fields drawn into an OperatorParams probability or share, so at most 1
+# (bang_bang_max is capped at 1 when drawn, so it may exceed it).
+_SHARE_FIELDS = ("wait_prob_range", "anticipation_range", "tap_threshold")
+
 
 @dataclass(frozen=True)
 class PopulationConfig:
@@ -121,6 +125,11 @@ class PopulationConfig:
                 raise InvalidArgumentError(f"PopulationConfig.{f.name} must be finite and >= 0")
             if isinstance(v, tuple) and (len(v) != 2 or v[0] > v[1]):
                 raise InvalidArgumentError(f"PopulationConfig.{f.name} must be (low, high)")
+            if f.name in _SHARE_FIELDS and not all(x <= 1.0 for x in vals):
+                # Drawn straight into a probability or share of OperatorParams.
+                raise InvalidArgumentError(
+                    f"PopulationConfig.{f.name} must lie in [0, 1], got {v!r}"
+                )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form."""

@@ -37,10 +37,11 @@ from typing import Any
 
 import numpy as np
 
+from sasc.envs.lander import GRAVITY
 from sasc.errors import InvalidArgumentError
 from sasc.operators.base import DT, StepLearner, Transition, engine_power
 from sasc.operators.route import Route, plan_route
-from sasc.operators.skill import GRAVITY, SkillState, practice_factor
+from sasc.operators.skill import SkillState, practice_factor
 
 #: True strengths of the lander's engines (measured on the Gymnasium lander): main
 #: acceleration per unit power (m/s^2) and side angular acceleration per unit power

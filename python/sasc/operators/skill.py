@@ -25,11 +25,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from sasc._sasc import action_to_engine
+from sasc.envs.lander import GRAVITY
 from sasc.errors import InvalidArgumentError
 from sasc.operators.base import Transition
-
-#: Gravity the operator takes as known (people know how things fall), m/s^2.
-GRAVITY = 10.0
 
 
 class ScalarRls:
@@ -133,7 +131,7 @@ class SkillState:
             # Thrust along body-up: vertical acceleration beyond gravity = a_main pm cos.
             u = pm * math.cos(s0[2])
             if u > 0.05:
-                ay = (s1[4] - s0[4]) / dt + GRAVITY
+                ay = (s1[4] - s0[4]) / dt + GRAVITY  # gravity known: people know how things fall
                 if math.isfinite(ay):
                     am = self.a_main
                     am.num += u * ay
@@ -184,4 +182,4 @@ def practice_factor(flight_time: float, tau_s: float) -> float:
     return math.exp(-flight_time / tau_s)
 
 
-__all__ = ["GRAVITY", "ScalarRls", "SkillState", "practice_factor"]
+__all__ = ["ScalarRls", "SkillState", "practice_factor"]
