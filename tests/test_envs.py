@@ -269,3 +269,20 @@ def test_engines_off_the_lander_falls_at_the_gravity_the_operators_assume(env_id
         vy.append(obs[4])
     accel = (vy[-1] - vy[0]) / (25 * DT)
     assert accel == pytest.approx(-GRAVITY, rel=0.02)
+
+
+@pytest.mark.parametrize("env_id", ["sasc/LanderOpen-v0", "sasc/PymunkLanderOpen-v0"])
+def test_a_tilted_initial_state_starts_exactly_there_and_keeps_its_tilt(env_id):
+    # Both engines once lost the tilt: rapier rebuilt the hull upright on the first
+    # step, pymunk turned it about its centre of gravity and moved that off the state.
+    import sasc.envs.pymunk_lander  # noqa: F401  (registers the twin's ids)
+    from sasc.operators.base import DT
+
+    env = gym.make(env_id)
+    for s0 in ([10.0, 12.0, 0.3, 1.0, 0.0, 0.0], [10.0, 12.0, -1.0, 0.0, 0.0, 0.5]):
+        obs, _ = env.reset(seed=0, options={"initial_state": s0})
+        np.testing.assert_allclose(obs, s0, atol=1e-5)
+        for k in range(1, 6):
+            obs, *_ = env.step(np.array([-1.0, 0.0], dtype=np.float32))
+            assert obs[2] == pytest.approx(s0[2] + s0[5] * k * DT, abs=2e-3)
+            assert obs[0] == pytest.approx(s0[0] + s0[3] * k * DT, abs=2e-3)

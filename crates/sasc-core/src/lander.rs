@@ -295,6 +295,13 @@ impl Lander {
             .multibody_joints
             .get_multibody_mut(multibody)
             .expect("multibody exists");
+        // rapier2d (0.36) seeds the free root joint from the body's pose but
+        // not its angle coordinate, and each integration rebuilds the
+        // rotation from that coordinate: without this the hull would start
+        // upright whatever `th`. The legs' coordinates stay 0 (at rest).
+        let mut disp = vec![0.0f32; mb.ndofs()];
+        disp[2] = th as f32;
+        mb.apply_displacements(&disp);
         let mut g = mb.generalized_velocity_mut();
         g.fill(0.0);
         g[0] = vx as f32;

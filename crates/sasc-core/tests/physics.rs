@@ -21,6 +21,29 @@ fn total_mass() -> f64 {
 }
 
 #[test]
+fn a_tilted_start_keeps_its_tilt_and_spin() {
+    // rapier's free multibody root once rebuilt the hull upright on the first step.
+    let dt = 1.0 / FPS;
+    for (th, om) in [(0.3, 0.0), (-1.0, 0.5), (std::f64::consts::PI, 0.0)] {
+        let mut env = LanderEnv::new(Layout::open(), quiet_config()).unwrap();
+        let s0 = env.reset_to(1, &[10.0, 15.0, th, 1.0, 0.0, om]).unwrap();
+        // The angle as a hull: pi and -pi are the same.
+        let start = [s0[0] - 10.0, s0[1] - 15.0, (s0[2] - th).sin()];
+        assert!(start.iter().all(|d| d.abs() < 1e-6), "started at {s0:?}");
+        for k in 1..=5 {
+            let s = env.step([-1.0, 0.0]).unwrap().state;
+            let d = (s[2] - (th + om * k as f64 * dt)).sin().abs();
+            assert!(d < 2e-3, "theta {} at step {k} from {th}", s[2]);
+            assert!(
+                (s[0] - (10.0 + k as f64 * dt)).abs() < 2e-3,
+                "x {} at step {k}",
+                s[0]
+            );
+        }
+    }
+}
+
+#[test]
 fn free_fall_matches_gravity_before_contact() {
     let mut env = LanderEnv::new(Layout::open(), quiet_config()).unwrap();
     env.reset_to(1, &[10.0, 15.0, 0.0, 0.0, 0.0, 0.0]).unwrap();

@@ -128,7 +128,10 @@ class PymunkLander:
         com = self.hull.center_of_gravity
         c = _rot(th, (com.x, com.y))
         origin = (x - c[0], y - c[1])
-        self.hull.position, self.hull.angle = origin, th
+        # Angle first: Chipmunk sets a position keeping the current rotation of the
+        # centre of gravity, and an angle set afterwards turns the body about it.
+        self.hull.angle = th
+        self.hull.position = origin
         self.hull.velocity, self.hull.angular_velocity = (vx, vy), om
         self.legs = []
         # Gymnasium's leg i = +1 sits at -x (left), i = -1 at +x (right).
