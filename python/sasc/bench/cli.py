@@ -54,6 +54,41 @@ def _cmd_summary(args) -> int:
     return 0
 
 
+def _cmd_counterfactual(args) -> int:
+    import json  # noqa: PLC0415
+    from pathlib import Path  # noqa: PLC0415
+
+    from sasc.bench import counterfactual as cf  # noqa: PLC0415
+    from sasc.bench import safety  # noqa: PLC0415
+    from sasc.operators.population import population_arg  # noqa: PLC0415
+    from sasc.seeds import is_reporting  # noqa: PLC0415
+
+    if is_reporting(args.seed):
+        print(
+            f"sasc bench counterfactual: seed {args.seed} is a reporting seed: report its "
+            "figures, choose nothing on them (docs/evaluation.md)",
+            file=sys.stderr,
+        )
+    population = None if args.population is None else population_arg(args.population)
+    configs = [] if args.config == "alone" else [args.config]
+    column = "alone" if args.config == "alone" else f"shared:{args.config}"
+    cells = safety.matrix(
+        [args.world], [args.operator], configs, 1, args.seed, None, args.layout_seed, population
+    )
+    cell = next((c for c in cells if c.column == column), None)
+    if cell is None:
+        print(
+            f"sasc bench counterfactual: no {args.operator} cell in {args.world}", file=sys.stderr
+        )
+        return 2
+    result = cf.counterfactual(cell, args.episode, args.at, args.horizon)
+    print(cf.markdown(result))
+    if args.out:
+        Path(args.out).write_text(json.dumps(result, indent=1))
+        print(f"written: {args.out}")
+    return 0
+
+
 def _positive_int(text: str) -> int:
     from sasc.cli import _positive_int as check  # noqa: PLC0415 - the CLI's one check
 
@@ -62,11 +97,15 @@ def _positive_int(text: str) -> int:
 
 def register(subparsers) -> None:
     """Adds ``sasc bench safety`` to the ``sasc`` command."""
+    from sasc.bench.counterfactual import HORIZON_S  # noqa: PLC0415
     from sasc.bench.matrix import CONFIGS, OPERATORS, WORLDS  # noqa: PLC0415
     from sasc.cli import add_command_group  # noqa: PLC0415
 
     sub = add_command_group(
-        subparsers, "bench", "benchmarks (safety across worlds and operators)", "{safety,summary}"
+        subparsers,
+        "bench",
+        "benchmarks (safety across worlds and operators)",
+        "{safety,counterfactual,summary}",
     )
     p = sub.add_parser(
         "safety",
@@ -104,6 +143,31 @@ def register(subparsers) -> None:
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_safety)
+    cf = sub.add_parser(
+        "counterfactual",
+        help="could a benchmark episode's crash have been avoided, and from when",
+        description="Flies one benchmark episode again, then from each branch time replays "
+        "it alone to that state and flies a few fixed manoeuvres (brake, retreat, climb) "
+        "on the real physics (docs/benchmark.md, 'Counterfactual rescues').",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
+    cf.add_argument("--world", required=True, choices=list(WORLDS))
+    cf.add_argument("--seed", type=int, default=0, help="benchmark seed (development: < 100)")
+    cf.add_argument("--episode", type=int, default=0, help="episode of the cell")
+    cf.add_argument("--operator", default="population", choices=list(OPERATORS))
+    cf.add_argument("--config", default="sasc", choices=["alone", *CONFIGS], help="column flown")
+    cf.add_argument("--layout-seed", type=int, default=0, help="random-* layouts' seed")
+    cf.add_argument("--population", default=None, help="as for sasc bench safety")
+    cf.add_argument(
+        "--at",
+        type=float,
+        nargs="+",
+        default=None,
+        help="branch times (s); default: 1 s before the layer took over for good, and then",
+    )
+    cf.add_argument("--horizon", type=float, default=HORIZON_S, help="seconds each manoeuvre flies")
+    cf.add_argument("--out", default=None, help="also write the result as JSON here")
+    cf.set_defaults(func=_cmd_counterfactual)
     summary = sub.add_parser(
         "summary",
         help="benchmark outputs of several seeds by world and operator group",

@@ -73,7 +73,13 @@ def _scene(info: dict, ctx: dict, t: float, obs: Any) -> dict[str, Any]:
     return v
 
 
-def fly_episode(env: gym.Env, operator: Operator, seed: int, max_time_s: float) -> dict[str, Any]:
+def fly_episode(
+    env: gym.Env,
+    operator: Operator,
+    seed: int,
+    max_time_s: float,
+    trace: list[dict[str, Any]] | None = None,
+) -> dict[str, Any]:
     """Fly one episode and summarise it.
 
     Args:
@@ -81,6 +87,9 @@ def fly_episode(env: gym.Env, operator: Operator, seed: int, max_time_s: float) 
         operator: Who flies.
         seed: Episode seed.
         max_time_s: Time limit (s).
+        trace: If given, one dict per step is appended to it: ``t`` (s, at the step's
+            start), ``state`` (before it), ``u`` (the env action applied), ``mode`` and
+            ``reason`` (None alone) and ``clearance`` (m, None where the env has none).
 
     Returns:
         ``{"seed", "outcome", "time", "intervention", "attribution"}``: outcome one of
@@ -100,6 +109,17 @@ def fly_episode(env: gym.Env, operator: Operator, seed: int, max_time_s: float) 
         modes[k] = MODE_CODES.get(info.get("mode", "accepted"), 0)
         s1, ctx = adapter(obs, info, env)
         u = info.get("u", a)
+        if trace is not None:
+            trace.append(
+                {
+                    "t": k * DT,
+                    "state": [float(v) for v in state],
+                    "u": [float(u[0]), float(u[1])],
+                    "mode": info.get("mode"),
+                    "reason": info.get("reason"),
+                    "clearance": None if "clearance" not in info else float(info["clearance"]),
+                }
+            )
         legs = info.get("leg_contacts", (False, False))
         operator.observe(
             Transition(tuple(state), (float(u[0]), float(u[1])), tuple(s1), DT, not any(legs))

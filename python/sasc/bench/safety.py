@@ -93,30 +93,44 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     missing = available(cell.world)
     if missing:
         return {**base, "unavailable": missing}
-    options = {"il_policy": cell.il_policy, "population": cell.population}
+    try:
+        env = cell_env(cell)
+    except (TypeError, ValueError) as e:
+        config = cell.column.split(":", 1)[-1]
+        if cell.column == ALONE or not CONFIGS[config]:
+            raise
+        # An option this SharedControl does not take (yet): say so, fly the rest.
+        return {**base, "unavailable": f"SharedControl(**{CONFIGS[config]}): {e}"}
+    pilot = world.pilot(env)
+    episodes = [
+        fly_episode(env, cell_operator(cell, env, pilot, i), *_episode_args(cell, i))
+        for i in range(cell.episodes)
+    ]
+    env.close()
+    return {**base, **summarise(episodes), "episodes": episodes}
+
+
+def cell_env(cell: Cell) -> Any:
+    """The cell's world env, under its column's shared control (alone: unwrapped)."""
+    world = WORLDS[cell.world]
     env = world.make(cell.layout_seed) if world.seeded else world.make()
     if world.model_key is not None:
         inner: Any = env.unwrapped  # any world's env; SharedControl reads layout_name
         inner.layout_name = world.model_key
-    controller = None
-    if cell.column != ALONE:
-        config = cell.column.split(":", 1)[1]
-        try:
-            env = _shared_env(env, config)
-        except (TypeError, ValueError) as e:
-            if not CONFIGS[config]:
-                raise
-            # An option this SharedControl does not take (yet): say so, fly the rest.
-            return {**base, "unavailable": f"SharedControl(**{CONFIGS[config]}): {e}"}
-        controller = env.controller
-    pilot = world.pilot(env)
-    episodes = []
-    for i in range(cell.episodes):
-        operator = OPERATORS[cell.operator](world, pilot, cell.seed, i, controller, options)
-        ep_seed = episode_seed(cell.seed, cell.world, i)
-        episodes.append(fly_episode(env, operator, ep_seed, world.max_time_s))
-    env.close()
-    return {**base, **summarise(episodes), "episodes": episodes}
+    return env if cell.column == ALONE else _shared_env(env, cell.column.split(":", 1)[1])
+
+
+def cell_operator(cell: Cell, env: Any, pilot: Any, episode: int) -> Any:
+    """Who flies episode ``episode`` of ``cell`` in ``env`` (:func:`cell_env`'s)."""
+    options = {"il_policy": cell.il_policy, "population": cell.population}
+    controller = getattr(env, "controller", None) if cell.column != ALONE else None
+    return OPERATORS[cell.operator](
+        WORLDS[cell.world], pilot, cell.seed, episode, controller, options
+    )
+
+
+def _episode_args(cell: Cell, episode: int) -> tuple[int, float]:
+    return episode_seed(cell.seed, cell.world, episode), WORLDS[cell.world].max_time_s
 
 
 def summarise(episodes: list[dict[str, Any]]) -> dict[str, Any]:
