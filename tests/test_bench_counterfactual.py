@@ -108,3 +108,7 @@ def test_cli_prints_the_tables_and_writes_json(tmp_path, capsys):
     assert data["cell"]["column"] == "alone" and data["branches"][0]["at"] == 2.0
     with pytest.raises(SystemExit):
         main(["bench", "counterfactual", "--world", "nowhere"])
+    # The autonomy alone has no unshielded column: said, not a traceback.
+    argv = ["bench", "counterfactual", "--world", "open", "--operator", "autonomy"]
+    assert main([*argv, "--config", "alone"]) == 2
+    assert "no autonomy x alone cell" in capsys.readouterr().err

@@ -73,12 +73,22 @@ def _cmd_counterfactual(args) -> int:
     configs = [] if args.config == "alone" else [args.config]
     column = "alone" if args.config == "alone" else f"shared:{args.config}"
     cells = safety.matrix(
-        [args.world], [args.operator], configs, 1, args.seed, None, args.layout_seed, population
+        [args.world],
+        [args.operator],
+        configs,
+        1,
+        args.seed,
+        args.il_policy,
+        args.layout_seed,
+        population,
     )
     cell = next((c for c in cells if c.column == column), None)
     if cell is None:
         print(
-            f"sasc bench counterfactual: no {args.operator} cell in {args.world}", file=sys.stderr
+            f"sasc bench counterfactual: the benchmark has no {args.operator} x {column} cell "
+            f"in {args.world} (docs/benchmark.md: which operators fly where; pi_il needs "
+            "--il-policy)",
+            file=sys.stderr,
         )
         return 2
     result = cf.counterfactual(cell, args.episode, args.at, args.horizon)
@@ -158,6 +168,7 @@ def register(subparsers) -> None:
     cf.add_argument("--config", default="sasc", choices=["alone", *CONFIGS], help="column flown")
     cf.add_argument("--layout-seed", type=int, default=0, help="random-* layouts' seed")
     cf.add_argument("--population", default=None, help="as for sasc bench safety")
+    cf.add_argument("--il-policy", default=None, help="the pi_il operator's policy file")
     cf.add_argument(
         "--at",
         type=float,
