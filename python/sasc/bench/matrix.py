@@ -29,6 +29,8 @@ CONFIGS: dict[str, SharedControlOptions] = {
     "no-retreat": {"dodge_retreat": False},
     "no-pulse": {"rescue_pulse": False},
     "no-standoff": {"dodge_standoff": 0.0},
+    # Tried and not kept (docs/control.md, dodge_standoff): kept to rerun the figures.
+    "wide-standoff": {"dodge_standoff": 1.0},
 }
 #: The configurations ``sasc bench safety`` flies when ``--configs`` is not given.
 DEFAULT_CONFIGS = ("sasc", "paper")
