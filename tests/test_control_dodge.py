@@ -70,3 +70,37 @@ def test_dodge_under_a_circle_crossing_a_low_world():
     ops = ("autonomy", "population")
     crashes = [cell_crashes("box2d-moving", op, "shared:sasc", 10, 15) for op in ops]
     assert crashes == [0, 0], crashes
+
+
+# The random layout `random-0` (generator seed 0): a gap between a circle sunk into the
+# ground and one hanging from the top.
+LOW_GAP = {
+    "ground_y": 1.0,
+    "bounds": np.array([0.0, 40.0, 0.0, 20.0]),
+    "obstacles": np.array(
+        [[16.4097, 3.5128, 2.9723, 0.0, 0.0], [16.4097, 16.5797, 6.7481, 0.0, 0.0]]
+    ),
+}
+
+
+def test_rescue_standoff_is_off_by_default_and_changes_only_the_rescue():
+    model = default_model("passage")
+    for preset in ("default", "paper"):
+        assert SafetyController(model, preset=preset).config["rescue_standoff"] == 0.0
+    for bad in (float("nan"), -1.0):
+        with pytest.raises(ValueError, match="rescue_standoff"):
+            SafetyController(model, rescue_standoff=bad)
+    plain, wide = SafetyController(model), SafetyController(model, rescue_standoff=1.0)
+    # A lander low beside the sunk circle, drifting at it at 1 m/s (benchmark seed 3,
+    # a bang-bang pilot, 1.0 m from it): unsafe, and the rescue stands off sooner.
+    near = np.array([12.02, 2.21, 0.0, 1.05, -0.52, 0.43])
+    a, b = plain.decide(near, LOW_GAP, np.zeros(2)), wide.decide(near, LOW_GAP, np.zeros(2))
+    assert a["mode"] == b["mode"] == "replaced"
+    assert not np.allclose(a["u_a"], b["u_a"])
+    # Far from both circles (safe: accepted or blocked) the decision is as before.
+    free = np.array([6.0, 9.0, 0.0, 1.0, 0.0, 0.0])
+    for u_h in ([0.3, 0.0], [0.3, -0.6]):
+        a = plain.decide(free, LOW_GAP, np.array(u_h))
+        b = wide.decide(free, LOW_GAP, np.array(u_h))
+        assert a["mode"] == b["mode"] and a["mode"] in ("accepted", "blocked")
+        assert np.array_equal(a["u"], b["u"]) and np.array_equal(a["u_a"], b["u_a"])

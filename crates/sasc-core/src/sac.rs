@@ -366,6 +366,12 @@ pub struct SacConfig {
     /// (the paper). Without it the backup only braked, so a lander drifting onto
     /// a gap's wall had no certified rescue (docs/control.md).
     pub dodge_standoff: f64,
+    /// Hull clearance (m) from which the rescue's backup (not the check of
+    /// the operator's input) stands off a static obstacle, where it is wider
+    /// than `dodge_standoff`; 0: off, as `dodge_standoff` (the default,
+    /// docs/control.md: a lander drifting at a circle is backed away from it
+    /// sooner, without keeping the operator's own flight off the walls).
+    pub rescue_standoff: f64,
 }
 
 impl Default for SacConfig {
@@ -382,6 +388,7 @@ impl Default for SacConfig {
             search_window: 0.1,
             dodge_retreat: true,
             dodge_standoff: 0.5,
+            rescue_standoff: 0.0,
         }
     }
 }
@@ -420,13 +427,12 @@ impl SacConfig {
                 self.omega.to_string(),
             ));
         }
-        crate::limits::ensure_range(
-            "dodge_standoff",
-            self.dodge_standoff,
-            0.0,
-            crate::limits::MAX_COORD,
-            " m",
-        )?;
+        for (name, v) in [
+            ("dodge_standoff", self.dodge_standoff),
+            ("rescue_standoff", self.rescue_standoff),
+        ] {
+            crate::limits::ensure_range(name, v, 0.0, crate::limits::MAX_COORD, " m")?;
+        }
         // NaN here used to reach the time search and blame something else.
         if !(self.search_window.is_finite() && self.search_window >= 0.0) {
             return Err(SascError::arg(
@@ -678,6 +684,21 @@ impl Sac {
             if let Some(d) = plan_standoff(x, ctx, self.cfg.dodge_standoff) {
                 self.dodge = d;
             }
+        }
+    }
+
+    /// For the rescue, after [`Self::prepare_standoff`] at `x`: where no
+    /// moving obstacle is to be dodged, the standoff planned from
+    /// `rescue_standoff` if that is wider than `dodge_standoff`.
+    pub fn prepare_rescue_standoff(&mut self, x: &State, ctx: &SafetyContext) {
+        let wide = self.cfg.rescue_standoff;
+        if wide <= self.cfg.dodge_standoff
+            || plan_dodge(x, ctx, self.cfg.dodge_retreat).speed != 0.0
+        {
+            return;
+        }
+        if let Some(d) = plan_standoff(x, ctx, wide) {
+            self.dodge = d;
         }
     }
 

@@ -196,7 +196,10 @@ impl SharedController {
             verdict = self.recover_contact(x, ctx, &u_safe).map(|(r, _)| r);
         }
         let u_a = match verdict {
-            Some(_) if recover && certified => self.rescue(x, ctx, &out.u_a),
+            Some(_) if recover && certified => {
+                self.sac.prepare_rescue_standoff(x, ctx);
+                self.rescue(x, ctx, &out.u_a)
+            }
             _ => out.u_a,
         };
         let (u, mode, reason) = self.allocator.allocate(verdict, &u_h, &u_a);

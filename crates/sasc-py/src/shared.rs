@@ -36,7 +36,7 @@ fn build(
 ///         docs/control.md); ``config`` is laid over it.
 ///     **config: SAC (horizon, gamma, r, beta, max_duration, backtracks, omega,
 ///         nominal = "zero" | "hover" | "operator" | "stabilize", search_window,
-///         dodge_retreat: bool, dodge_standoff in m), cost (w_theta, w_vx, w_vy,
+///         dodge_retreat: bool, dodge_standoff and rescue_standoff in m), cost (w_theta, w_vx, w_vy,
 ///         w_omega, barrier_weight, order, obstacle_scale, ground_scale,
 ///         obstacle_speed_scale, ground_speed_scale, edge_scale, top_scale, body_radius,
 ///         ground_margin, min_clearance, hull: bool),

@@ -22,15 +22,17 @@ from sasc.operators.base import Operator
 #: "paper" is the paper's method (``preset="paper"``); where ``SharedControl`` does not
 #: take that option yet its cells are reported as unavailable.
 #: "no-retreat", "no-pulse" and "no-standoff" are the defaults without ``dodge_retreat``,
-#: ``rescue_pulse`` and ``dodge_standoff`` (docs/control.md); all off the default matrix.
+#: ``rescue_pulse`` and ``dodge_standoff``; "wide-standoff" and "rescue-standoff" the
+#: defaults with a 1 m standoff everywhere or in the rescue only (docs/control.md); all
+#: off the default matrix.
 CONFIGS: dict[str, SharedControlOptions] = {
     "sasc": {},
     "paper": {"preset": "paper"},
     "no-retreat": {"dodge_retreat": False},
     "no-pulse": {"rescue_pulse": False},
     "no-standoff": {"dodge_standoff": 0.0},
-    # Tried and not kept (docs/control.md, dodge_standoff): kept to rerun the figures.
     "wide-standoff": {"dodge_standoff": 1.0},
+    "rescue-standoff": {"rescue_standoff": 1.0},
 }
 #: The configurations ``sasc bench safety`` flies when ``--configs`` is not given.
 DEFAULT_CONFIGS = ("sasc", "paper")

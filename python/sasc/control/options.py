@@ -42,6 +42,7 @@ class ControllerOptions(TypedDict, total=False):
     search_window: float
     dodge_retreat: bool
     dodge_standoff: float
+    rescue_standoff: float
     # safety-only cost
     w_theta: float
     w_vx: float
