@@ -160,7 +160,7 @@ mod tests {
     #[test]
     fn names_are_every_field_in_order_once() {
         let names = ControllerConfig::option_names();
-        assert_eq!(names.len(), 44);
+        assert_eq!(names.len(), 45);
         assert_eq!(names[0], "horizon");
         assert_eq!(names.last().unwrap(), "rescue_pulse");
         let mut sorted = names.clone();
