@@ -60,6 +60,7 @@ def _cmd_counterfactual(args) -> int:
 
     from sasc.bench import counterfactual as cf  # noqa: PLC0415
     from sasc.bench import safety  # noqa: PLC0415
+    from sasc.bench.matrix import ALONE, columns  # noqa: PLC0415
     from sasc.operators.population import population_arg  # noqa: PLC0415
     from sasc.seeds import is_reporting  # noqa: PLC0415
 
@@ -70,8 +71,8 @@ def _cmd_counterfactual(args) -> int:
             file=sys.stderr,
         )
     population = None if args.population is None else population_arg(args.population)
-    configs = [] if args.config == "alone" else [args.config]
-    column = "alone" if args.config == "alone" else f"shared:{args.config}"
+    configs = [] if args.config == ALONE else [args.config]
+    column = columns(configs)[-1]
     cells = safety.matrix(
         [args.world],
         [args.operator],
@@ -108,7 +109,7 @@ def _positive_int(text: str) -> int:
 def register(subparsers) -> None:
     """Adds ``sasc bench safety`` to the ``sasc`` command."""
     from sasc.bench.counterfactual import HORIZON_S  # noqa: PLC0415
-    from sasc.bench.matrix import CONFIGS, OPERATORS, WORLDS  # noqa: PLC0415
+    from sasc.bench.matrix import ALONE, CONFIGS, OPERATORS, WORLDS  # noqa: PLC0415
     from sasc.cli import add_command_group  # noqa: PLC0415
 
     sub = add_command_group(
@@ -165,7 +166,7 @@ def register(subparsers) -> None:
     cf.add_argument("--seed", type=int, default=0, help="benchmark seed (development: < 100)")
     cf.add_argument("--episode", type=int, default=0, help="episode of the cell")
     cf.add_argument("--operator", default="population", choices=list(OPERATORS))
-    cf.add_argument("--config", default="sasc", choices=["alone", *CONFIGS], help="column flown")
+    cf.add_argument("--config", default="sasc", choices=[ALONE, *CONFIGS], help="column flown")
     cf.add_argument("--layout-seed", type=int, default=0, help="random-* layouts' seed")
     cf.add_argument("--population", default=None, help="as for sasc bench safety")
     cf.add_argument("--il-policy", default=None, help="the pi_il operator's policy file")

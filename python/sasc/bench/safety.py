@@ -93,14 +93,16 @@ def run_cell(cell: Cell) -> dict[str, Any]:
     missing = available(cell.world)
     if missing:
         return {**base, "unavailable": missing}
-    try:
-        env = cell_env(cell)
-    except (TypeError, ValueError) as e:
-        config = cell.column.split(":", 1)[-1]
-        if cell.column == ALONE or not CONFIGS[config]:
-            raise
-        # An option this SharedControl does not take (yet): say so, fly the rest.
-        return {**base, "unavailable": f"SharedControl(**{CONFIGS[config]}): {e}"}
+    env = _world_env(cell)
+    if cell.column != ALONE:
+        config = cell.column.split(":", 1)[1]
+        try:
+            env = _shared_env(env, config)
+        except (TypeError, ValueError) as e:
+            if not CONFIGS[config]:
+                raise
+            # An option this SharedControl does not take (yet): say so, fly the rest.
+            return {**base, "unavailable": f"SharedControl(**{CONFIGS[config]}): {e}"}
     pilot = world.pilot(env)
     episodes = [
         fly_episode(env, cell_operator(cell, env, pilot, i), *_episode_args(cell, i))
@@ -112,12 +114,17 @@ def run_cell(cell: Cell) -> dict[str, Any]:
 
 def cell_env(cell: Cell) -> Any:
     """The cell's world env, under its column's shared control (alone: unwrapped)."""
+    env = _world_env(cell)
+    return env if cell.column == ALONE else _shared_env(env, cell.column.split(":", 1)[1])
+
+
+def _world_env(cell: Cell) -> Any:
     world = WORLDS[cell.world]
     env = world.make(cell.layout_seed) if world.seeded else world.make()
     if world.model_key is not None:
         inner: Any = env.unwrapped  # any world's env; SharedControl reads layout_name
         inner.layout_name = world.model_key
-    return env if cell.column == ALONE else _shared_env(env, cell.column.split(":", 1)[1])
+    return env
 
 
 def cell_operator(cell: Cell, env: Any, pilot: Any, episode: int) -> Any:
