@@ -103,8 +103,8 @@ def path_budget(
         raise InvalidArgumentError(
             f"without: unknown flaws {unknown}; expected among {list(FLAWS)}"
         )
-    if not seeds or n < 1:
-        raise InvalidArgumentError("seeds must name at least one seed and n must be >= 1")
+    if not seeds:  # make_population checks n
+        raise InvalidArgumentError("seeds must name at least one seed")
     off: dict[str, Any] = {name: FLAWS[name] for name in without}  # float OperatorParams fields
     rows = []
     for seed in seeds:
