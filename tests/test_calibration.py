@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 
 import pytest
@@ -169,3 +170,26 @@ def test_calibration_command_fits_the_knobs_it_is_given(tmp_path, capsys):
     for bad in (["speed"], ["speed_median", "speed_median"]):
         with pytest.raises(InvalidArgumentError, match="knobs must be distinct names"):
             knobs_arg(bad)
+
+
+def test_a_calibration_for_another_world_flies_it_and_keeps_its_draws_apart(tmp_path, capsys):
+    # --env-config: the draws are flown in that world and cached under their own keys;
+    # the default world's keys are those of caches made before the option existed.
+    still = {"physics": {"initial_random": 0.0}}
+    assert fly_draw(None, seed=5, **TINY, env_config=still) != fly_draw(None, seed=5, **TINY)
+    plain = Evaluator(tmp_path, [1], 2, 1, 30.0)
+    other = Evaluator(tmp_path, [1], 2, 1, 30.0, env_config=still)
+    cfg = PopulationConfig().to_dict()
+    assert plain._path(cfg, 1) != other._path(cfg, 1)
+    key = json.dumps([cfg, 1, 2, 1, 30.0], sort_keys=True)
+    assert plain._path(cfg, 1).stem == hashlib.sha1(key.encode()).hexdigest()
+    argv = ["--out", str(tmp_path / "c"), "--check", "--seeds", "4", "--participants", "2"]
+    argv += ["--trials", "1", "--workers", "1"]
+    assert main([*argv, "--env-config", json.dumps(still)]) == 0
+    out = json.loads((tmp_path / "c" / "check.json").read_text())
+    assert out["settings"]["env_config"] == still
+    for bad, message in [("[1]", "expected a JSON object"), ("{x", "not JSON"),
+                         ('{"physics": {"bogus": 1}}', "bogus")]:  # fmt: skip
+        with pytest.raises(SystemExit):
+            main([*argv, "--env-config", bad])
+        assert message in capsys.readouterr().err

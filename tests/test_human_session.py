@@ -8,9 +8,11 @@ import json
 import os
 import signal
 
+import numpy as np
 import pygame
 import pytest
 from sasc.analysis.report import write_report
+from sasc.errors import InvalidArgumentError
 from sasc.human.clock import SimulatedClock
 from sasc.human.events import ABORT_INTERRUPT, InterruptFlag, ScriptedEvents
 from sasc.human.flight import TrialIO
@@ -25,6 +27,7 @@ from sasc.study.storage import TRAJECTORY_KEYS, load_trajectory, load_trials
 KEY = pygame.KEYDOWN
 # 2 participants x 1 env x 2 paradigms x 1 trial; 1.5 s trials keep the test fast.
 CONFIG = human_study_config(2, 1, ("passage",), seed=0, max_time_s=1.5)
+CONFIG_OPEN = human_study_config(2, 1, ("open",), seed=0, max_time_s=0.5)
 
 
 def key(k):
@@ -208,3 +211,44 @@ def test_sasc_fly_flies_one_practice_trial_and_stores_nothing(tmp_path, monkeypa
     assert "outcome: " in capsys.readouterr().out
     assert io.events.phases == ["ready", "countdown", "flight", "result"]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_human_study_flies_the_world_options_a_simulated_study_takes(tmp_path, monkeypatch):
+    # --option env_kwargs=... / shared_kwargs / preset reach the person's env, so people
+    # and simulated participants fly one world; a trait option is refused.
+    import sasc.human.cli as human_cli
+    from sasc.cli import main
+
+    still = {"physics": {"initial_random": 0.0, "dispersion": False}}
+    config = human_study_config(
+        2, 1, ("open",), seed=0, max_time_s=0.5, options={"env_kwargs": {"config": still}}
+    )
+    run_session(tmp_path / "a", config, 0, make_io(script_with()))
+    for row in load_trials(tmp_path / "a"):
+        x = load_trajectory(tmp_path / "a", row["trial_id"])["states"][:, 0]
+        assert np.all(x == x[0])  # no push, no dispersion: full main thrust keeps x
+    run_session(tmp_path / "b", CONFIG_OPEN, 0, make_io(script_with()))
+    x = load_trajectory(tmp_path / "b", load_trials(tmp_path / "b")[0]["trial_id"])["states"][:, 0]
+    assert np.ptp(x) > 1e-3  # the default world pushes it
+    with pytest.raises(InvalidArgumentError, match="takes only"):
+        human_study_config(2, 1, options={"population_seed": 3})
+    with pytest.raises(InvalidArgumentError, match="'layout' is not a study option"):
+        human_study_config(2, 1, options={"env_kwargs": {"layout": "passage"}})
+    import sasc.human.session as session
+
+    seen = []
+    real_make_env = session.make_env
+
+    def spy(env_key, paradigm, world):
+        seen.append((paradigm, world))
+        return real_make_env(env_key, paradigm, world)
+
+    monkeypatch.setattr(session, "make_env", spy)
+    monkeypatch.setattr(human_cli, "make_io", lambda args, title: make_io(script_with()))
+    argv = ["study", "run", "--operator", "human", "--participant", "P00", "--out"]
+    opts = ["--participants", "2", "--trials", "1", "--envs", "open", "--time-limit", "0.5"]
+    assert main([*argv, str(tmp_path / "c"), *opts, "--option", "preset=paper"]) == 0
+    stored = json.loads((tmp_path / "c" / "config.json").read_text())
+    assert stored["options"]["preset"] == "paper"
+    assert {p for p, _ in seen} == {"user", "shared"}
+    assert all(w["preset"] == "paper" and w["env_kwargs"]["render_mode"] for _, w in seen)

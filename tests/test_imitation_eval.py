@@ -152,3 +152,21 @@ def test_evaluate_run_writes_summary_and_figures(small_policy, tmp_path):
     assert set(m) == {"pi_il", "pi_il_sc"} and m["pi_il_sc"]["allocator_violations"] == 0
     assert m["pi_il"]["n"] == 1 and np.isfinite(m["pi_il"]["path_deviation_m"])
     assert (run / "il" / "open.png").stat().st_size > 0
+
+
+def test_pi_il_rollouts_fly_the_runs_world_on_both_backends():
+    # A run's --option env_kwargs='{"config": ...}' is the world pi_il is evaluated in,
+    # on the core as on the Gymnasium env.
+    from sasc.imitation.evaluate import rollout
+
+    class Hover:
+        def act(self, state):
+            return np.array([0.6, 0.0])
+
+    still = {"env_kwargs": {"config": {"physics": {"initial_random": 0.0, "dispersion": False}}}}
+    for backend in ("core", "gym"):
+        kw = {"shared": False, "seed": 6, "max_time_s": 2.0, "backend": backend}
+        x = rollout("open", Hover(), options=still, **kw).traj["states"][:, 0]
+        assert np.all(x == x[0]), backend
+        pushed = rollout("open", Hover(), **kw).traj["states"][:, 0]
+        assert np.ptp(pushed) > 1e-3, backend

@@ -11,7 +11,7 @@ import sasc.envs  # noqa: F401  (registers the ids)
 from sasc.errors import InvalidArgumentError
 from sasc.operators import OperatorParams, SimulatedOperator, fly, make_participant, run_trial
 from sasc.operators.simulated import TRUE_A_MAIN
-from sasc.operators.trial import fly_layout, trial_core
+from sasc.operators.trial import fly_layout, make_env, trial_core
 from sasc.study.storage import RECORD_COLUMNS, validate_trajectory
 
 SKILLED = OperatorParams(
@@ -104,3 +104,47 @@ def test_fly_is_deterministic():
     b = fly_layout(trial_core("moving"), SimulatedOperator(p), 7, 20.0)
     assert a[0] == b[0]
     np.testing.assert_array_equal(a[1]["states"], b[1]["states"])
+
+
+NO_PUSH = {"physics": {"initial_random": 0.0, "dispersion": False}}
+
+
+def test_the_study_world_options_reach_the_core_and_the_gym_env_alike():
+    # --option env_kwargs='{"config": ...}': the simulated trial's core and the
+    # Gymnasium env (human sessions, pi_il's gym backend) fly the same world.
+    from sasc.operators.trial_env import env_config
+
+    options = {"env_kwargs": {"config": NO_PUSH}}
+    assert env_config(options) == NO_PUSH and env_config({}) is None
+    p = make_participant(4, 0)
+    env = make_env("open", "user", options)
+    try:
+        o1, a = fly(env, SimulatedOperator(p), 11, 6.0)
+    finally:
+        env.close()
+    o2, b = fly_layout(trial_core("open", env_config(options)), SimulatedOperator(p), 11, 6.0)
+    assert o1 == o2
+    np.testing.assert_allclose(a["states"], b["states"], atol=1e-3)
+    spec = {"participant": 4, "env": "open", "paradigm": "user", "trial": 0, "seed": 11}
+    config = {"max_time_s": 6.0, "options": {"participants": [p.to_dict()] * 5}}
+    _, c, _ = run_trial(spec, None, {**config, "options": {**config["options"], **options}})
+    np.testing.assert_array_equal(c["states"], b["states"])
+    # Without the push the lander starts at rest; with it (the default) it does not.
+    _, d, _ = run_trial(spec, None, config)
+    assert abs(b["states"][1, 3]) < 1e-9 and abs(d["states"][1, 3]) > 1e-3
+
+
+def test_bad_world_options_are_refused_with_their_name():
+    spec = {"participant": 0, "env": "open", "paradigm": "user", "trial": 0, "seed": 1}
+    bad = [
+        ({"env_kwargs": [1]}, "env_kwargs: expected a JSON object"),
+        ({"env_kwargs": {"layout": "passage"}}, "'layout' is not a study option"),
+        ({"env_kwargs": {"config": 3}}, r"env_kwargs\['config'\]: expected a JSON object"),
+        ({"env_kwargs": {"config": {"physics": {"bogus": 1}}}}, "unknown field `bogus`"),
+        ({"env_kwargs": {"config": {"physics": {"initial_random": -1}}}}, "initial_random"),
+    ]
+    for options, message in bad:
+        with pytest.raises(InvalidArgumentError, match=message):
+            run_trial(spec, None, {"options": options})
+    with pytest.raises(InvalidArgumentError, match="'layout' is not a study option"):
+        make_env("open", "user", {"env_kwargs": {"layout": "passage"}})

@@ -190,7 +190,10 @@ def _add_study(subparsers) -> None:
         type=_option,
         action="append",
         metavar="KEY=VALUE",
-        help="option for the trial function (VALUE parsed as JSON if it can be); repeatable",
+        help="option for the trial function (VALUE parsed as JSON if it can be), e.g. "
+        "population=..., preset=paper, shared_kwargs='{...}', env_kwargs='{\"config\": "
+        "{...}}' (the world; a human study takes only preset, shared_kwargs and "
+        "env_kwargs); repeatable",
     )
     run.add_argument("--no-progress", action="store_true", help="no progress bar")
     from sasc.human.cli import add_study_options  # noqa: PLC0415

@@ -126,6 +126,7 @@ def run_human_study(args: argparse.Namespace) -> int:
         "max_time_s": args.time_limit,
         "mode_indicator": False if args.no_mode_indicator else None,
         "training_trials": args.training,
+        "options": dict(args.option) if args.option else None,
     }
     asked = {k: v for k, v in asked.items() if v is not None}
     if not asked and (Path(args.out) / "config.json").exists():

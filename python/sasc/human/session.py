@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import platform
 import re
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -36,6 +37,7 @@ from sasc.human.flight import (
 )
 from sasc.human.screens import OUTCOME_TEXT, PARADIGM_NAMES
 from sasc.operators.human import ABORT_WINDOW
+from sasc.operators.trial_env import WORLD_OPTIONS, env_config, make_env
 from sasc.study.outcomes import ABORTED
 from sasc.study.protocol import ENVS, ParticipantPlan, TrialSpec, participant_label
 from sasc.study.runner import (
@@ -97,6 +99,7 @@ def human_study_config(
     max_time_s: float = DEFAULT_MAX_TIME_S,
     mode_indicator: bool = True,
     training_trials: int = 0,
+    options: Mapping[str, Any] | None = None,
 ) -> dict:
     """The config of a human-subject study (stored in ``config.json``).
 
@@ -108,6 +111,10 @@ def human_study_config(
         max_time_s: Trial time limit (s).
         mode_indicator: Show the partner's interventions (off for blinded studies).
         training_trials: Training trials before a participant's first trial.
+        options: The world and partner (``sasc.operators.trial_env.WORLD_OPTIONS``:
+            ``env_kwargs``, ``shared_kwargs``, ``preset``; ``--option KEY=VALUE``), as a
+            simulated study takes them, so people and simulated participants can fly
+            the same world. Any other key is refused: a person's traits are their own.
     """
     if not (isinstance(max_time_s, (int, float)) and np.isfinite(max_time_s) and max_time_s > 0):
         raise InvalidArgumentError(f"max_time_s must be finite and > 0, got {max_time_s!r}")
@@ -115,7 +122,15 @@ def human_study_config(
         raise InvalidArgumentError(f"training_trials must be an int, got {training_trials!r}")
     if training_trials < 0:
         raise InvalidArgumentError(f"training_trials must be >= 0, got {training_trials}")
+    world = dict(options or {})
+    unknown = sorted(set(world) - set(WORLD_OPTIONS))
+    if unknown:
+        raise InvalidArgumentError(
+            f"options: a human study takes only {list(WORLD_OPTIONS)}, got {unknown}"
+        )
+    env_config(world)  # refused now, before a window opens, not at the first trial
     options = {
+        **world,
         "operator": OPERATOR_HUMAN,
         "max_time_s": float(max_time_s),
         "mode_indicator": bool(mode_indicator),
@@ -197,16 +212,10 @@ class _Session:
         return f"sasc study {self.run_dir.name} | {self.pid} | {what}"
 
     def fly(self, env_key: str, paradigm: str, seed: int, label: str):
-        from sasc.operators.trial_env import make_env
-
-        env = make_env(
-            env_key,
-            paradigm,
-            {
-                "env_kwargs": {"render_mode": "rgb_array"},
-                "shared_kwargs": self.config["options"].get("shared_kwargs", {}),
-            },
-        )
+        opts = self.config["options"]
+        world = {k: opts[k] for k in WORLD_OPTIONS if k in opts}
+        world["env_kwargs"] = {**(world.get("env_kwargs") or {}), "render_mode": "rgb_array"}
+        env = make_env(env_key, paradigm, world)
         view = TrialView(env_display_name(env_key), paradigm, label, self.controls, self.show_mode)
         try:
             return fly_trial(env, self.io, seed, self.max_time_s, view)

@@ -294,7 +294,13 @@ def rollout(
     """
     from sasc.operators.episode import fly, fly_layout
     from sasc.operators.trial import DEFAULT_MAX_TIME_S
-    from sasc.operators.trial_env import make_env, shared_options, trial_controller, trial_core
+    from sasc.operators.trial_env import (
+        env_config,
+        make_env,
+        shared_options,
+        trial_controller,
+        trial_core,
+    )
 
     if backend not in BACKENDS:
         raise InvalidArgumentError(f"backend: expected one of {BACKENDS}, got {backend!r}")
@@ -303,7 +309,11 @@ def rollout(
     if backend == "core":
         controller = trial_controller(env_key, shared_options(options)) if shared else None
         outcome, traj = fly_layout(
-            trial_core(env_key), ILOperator(policy), int(seed), limit, controller
+            trial_core(env_key, env_config(options)),
+            ILOperator(policy),
+            int(seed),
+            limit,
+            controller,
         )
     else:
         env = make_env(env_key, "shared" if shared else "user", options)

@@ -141,7 +141,11 @@ def knobs_arg(names: Sequence[str] | None) -> tuple[Knob, ...]:
 
 
 def fly_block(
-    params: Sequence[OperatorParams], seed: int, trials_per_env: int = 10, max_time_s: float = 60.0
+    params: Sequence[OperatorParams],
+    seed: int,
+    trials_per_env: int = 10,
+    max_time_s: float = 60.0,
+    env_config: Mapping[str, Any] | None = None,
 ) -> Iterator[tuple[OperatorParams, str, str | None, dict[str, np.ndarray]]]:
     """Group A's user-only block, flown by ``params``: every flight as it lands.
 
@@ -154,6 +158,8 @@ def fly_block(
         seed: Population seed (seeds the episodes); a development seed.
         trials_per_env: Trials per env per participant (paper: 10).
         max_time_s: Trial time limit (s).
+        env_config: The world's physics/reward config (``trial_env.env_config``; None:
+            the defaults), to calibrate for a lander other than Gymnasium's.
 
     Yields:
         ``(participant, env key, outcome, trajectory)`` of each trial, in flying order.
@@ -164,7 +170,7 @@ def fly_block(
     for p in params:
         op = SimulatedOperator(p)
         for e_i, key in enumerate(_ORDERS[p.participant % len(_ORDERS)]):
-            core = trial_core(key)
+            core = trial_core(key, env_config)
             for t in range(trials_per_env):
                 ep_seed = seed * 100_000 + p.participant * 1000 + e_i * 100 + t
                 outcome, traj = fly_layout(core, op, ep_seed, max_time_s)
@@ -177,6 +183,7 @@ def fly_draw(
     seed: int = 0,
     trials_per_env: int = 10,
     max_time_s: float = 60.0,
+    env_config: Mapping[str, Any] | None = None,
 ) -> list[dict[str, dict[str, Any]]]:
     """Group A's user-only block (:func:`fly_block`), flown by one population draw.
 
@@ -186,6 +193,7 @@ def fly_draw(
         seed: Population seed (also seeds the episodes); a development seed.
         trials_per_env: Trials per env per participant (paper: 10).
         max_time_s: Trial time limit (s).
+        env_config: The world's physics/reward config (as :func:`fly_block`).
 
     Returns:
         One dict per participant: env key -> ``{"wins": successes, "table1": [[path
@@ -196,7 +204,7 @@ def fly_draw(
     # make_population checks n; fly_block checks the seed and trials_per_env.
     params = make_population(n, seed, config)
     out = [{k: {"wins": 0, "table1": []} for k in ENV_IDS} for _ in params]
-    for p, key, outcome, traj in fly_block(params, seed, trials_per_env, max_time_s):
+    for p, key, outcome, traj in fly_block(params, seed, trials_per_env, max_time_s, env_config):
         if outcome == "success":
             m = trial_metrics(traj, outcome, clearance=traj["clearance"])
             cell: dict[str, Any] = out[p.participant][key]
@@ -307,8 +315,10 @@ def objective(expected: dict) -> float:
     return float(sum(r * r for r in residuals(expected).values()))
 
 
-def _draw_task(cfg: dict, seed: int, n: int, trials: int, max_time_s: float) -> list:
-    return fly_draw(PopulationConfig.from_dict(cfg), n, seed, trials, max_time_s)
+def _draw_task(
+    cfg: dict, seed: int, n: int, trials: int, max_time_s: float, env_config: dict | None
+) -> list:
+    return fly_draw(PopulationConfig.from_dict(cfg), n, seed, trials, max_time_s, env_config)
 
 
 class Evaluator:
@@ -321,6 +331,8 @@ class Evaluator:
         trials_per_env: Trials per env per participant.
         max_time_s: Trial time limit (s).
         executor: An open :class:`sasc.study.executors.Executor` (None: in-process).
+        env_config: The world's physics/reward config (as :func:`fly_block`; part of
+            every cache key, so draws of two worlds never mix).
     """
 
     def __init__(
@@ -331,6 +343,7 @@ class Evaluator:
         trials_per_env: int,
         max_time_s: float = 60.0,
         executor: Any = None,
+        env_config: Mapping[str, Any] | None = None,
     ) -> None:
         if not seeds:
             raise InvalidArgumentError("seeds must name at least one development seed")
@@ -341,10 +354,14 @@ class Evaluator:
         self.cache = Path(cache_dir)
         self.cache.mkdir(parents=True, exist_ok=True)
         self.executor = executor
+        self.env_config = dict(env_config) if env_config else None
         self.n_flown = 0  # draws flown (not read from the cache) by this evaluator
 
     def _path(self, cfg: dict, seed: int) -> Path:
-        key = json.dumps([cfg, seed, self.n, self.trials, self.max_time_s], sort_keys=True)
+        parts: list[Any] = [cfg, seed, self.n, self.trials, self.max_time_s]
+        if self.env_config:  # the default world keeps the keys of caches made before
+            parts.append(self.env_config)
+        key = json.dumps(parts, sort_keys=True)
         return self.cache / f"{hashlib.sha1(key.encode()).hexdigest()}.json"
 
     def draws(self, config: PopulationConfig) -> list[list]:
@@ -360,7 +377,7 @@ class Evaluator:
                 out[s] = json.loads(path.read_text())
             else:
                 todo.append(s)
-        args = [(cfg, s, self.n, self.trials, self.max_time_s) for s in todo]
+        args = [(cfg, s, self.n, self.trials, self.max_time_s, self.env_config) for s in todo]
         if self.executor is None:
             results = [(a[1], _draw_task(*a)) for a in args]
         else:
@@ -483,6 +500,22 @@ def format_figures(expected: dict) -> str:
     return "\n".join(rows)
 
 
+def env_config_arg(text: str) -> dict[str, Any]:
+    """``--env-config``: a JSON object, checked by building a core with it (so a bad
+    field is named before any draw is flown)."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise InvalidArgumentError(f"--env-config: not JSON ({e})") from e
+    if not isinstance(value, dict):
+        raise InvalidArgumentError(f"--env-config: expected a JSON object, got {value!r}")
+    try:
+        trial_core(next(iter(ENV_IDS)), value)
+    except InvalidArgumentError as e:
+        raise InvalidArgumentError(f"--env-config: {e}") from e
+    return value
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run (or resume) the calibration, or ``--check`` the defaults; writes DIR/result.json."""
     import argparse
@@ -511,17 +544,31 @@ def main(argv: Sequence[str] | None = None) -> int:
         "POPULATIONS, a JSON object of PopulationConfig fields or a path to one; missing "
         "fields keep their defaults",
     )
+    ap.add_argument(
+        "--env-config",
+        default=None,
+        help="the world's physics/reward config as JSON, as sasc.envs.LanderEnv's config "
+        '(e.g. \'{"physics": {"initial_random": 0}}\': no initial push); default: '
+        "the presets' own",
+    )
     ap.add_argument("--executor", choices=("local", "ray"), default="local")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--address", default=None, help="Ray cluster address")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
+    if a.env_config is not None:
+        try:
+            a.env_config = env_config_arg(a.env_config)
+        except InvalidArgumentError as e:
+            ap.error(str(e))
     seeds = a.seeds if a.seeds else list(DEVELOPMENT_SEEDS[: a.draws])
     knobs = knobs_arg(a.knobs)
     base = PopulationConfig() if a.population is None else population_arg(a.population)
     out = Path(a.out)
     with make_executor(a.executor, a.workers, a.address) as ex:
-        ev = Evaluator(out / "cache", seeds, a.participants, a.trials, executor=ex)
+        ev = Evaluator(
+            out / "cache", seeds, a.participants, a.trials, executor=ex, env_config=a.env_config
+        )
         if a.check:
             exp = ev.expected(base)
             result: dict[str, Any] = {"config": base.to_dict(), "expected": exp}
@@ -529,6 +576,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         else:
             result = calibrate(ev, base, knobs, a.max_evals, progress=not a.no_progress)
     result["settings"] = {"seeds": seeds, "participants": a.participants, "trials": a.trials}
+    result["settings"]["env_config"] = a.env_config
     result["settings"]["knobs"] = [k.field for k in knobs]
     result["residuals"] = residuals(result["expected"])
     name = "check.json" if a.check else "result.json"
@@ -558,6 +606,7 @@ __all__ = [
     "draw_figures",
     "expected_figures",
     "fly_block",
+    "env_config_arg",
     "fly_draw",
     "knobs_arg",
     "main",

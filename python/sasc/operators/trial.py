@@ -28,6 +28,7 @@ from sasc.operators.population import participant_params
 from sasc.operators.simulated import SimulatedOperator
 from sasc.operators.trial_env import (
     check_keys,
+    env_config,
     make_env,
     shared_options,
     trial_controller,
@@ -59,7 +60,9 @@ def run_trial(
         operator_state: The participant's state from its previous trial (None: naive).
         config: Study config; its ``options`` (or top level) may set the participant
             traits (see :func:`participant_params`; ``population_seed`` defaults to the
-            study ``seed``), ``max_time_s``, ``preset`` and ``shared_kwargs``.
+            study ``seed``), ``max_time_s`` and the world options
+            (``sasc.operators.trial_env.WORLD_OPTIONS``: ``env_kwargs``, ``preset``,
+            ``shared_kwargs``).
 
     Returns:
         ``(record, trajectory, new_operator_state)``; the record has exactly
@@ -85,7 +88,8 @@ def run_trial(
     controller = None
     if paradigm == "shared":
         controller = trial_controller(env_key, shared_options(config))
-    outcome, traj = fly_layout(trial_core(env_key), operator, seed, max_time, controller)
+    core = trial_core(env_key, env_config(config))
+    outcome, traj = fly_layout(core, operator, seed, max_time, controller)
     clearance = traj.pop("clearance")
     record = trial_metrics(traj, outcome or "timeout", clearance=clearance)
     return record, traj, {"params": params.to_dict(), "skill": operator.get_state()}

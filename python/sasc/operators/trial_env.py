@@ -22,6 +22,48 @@ def check_keys(env_key: str, paradigm: str) -> None:
         raise InvalidArgumentError(f"paradigm must be one of {PARADIGMS}, got {paradigm!r}")
 
 
+#: The study options that set the world and the partner rather than the operator: the
+#: Gymnasium env's keyword arguments (``env_kwargs``; its ``config`` is the physics and
+#: reward config of :class:`sasc.envs.LanderEnv`), the controller's options
+#: (``shared_kwargs``) and the controller preset (``preset``). Simulated trials, human
+#: sessions and pi_il evaluation all read them through :func:`env_config`,
+#: :func:`shared_options` and :func:`make_env`, so every operator flies the same world.
+WORLD_OPTIONS = ("env_kwargs", "shared_kwargs", "preset")
+
+
+def env_config(config: Mapping[str, Any] | None) -> dict[str, Any] | None:
+    """The world's physics/reward config of a study config: ``env_kwargs["config"]``.
+
+    The Rust core the simulated trials fly is built with it, as the Gymnasium env of
+    :func:`make_env` is (``--option env_kwargs='{"config": {"physics": {"initial_random":
+    0}}}'`` flies every trial without Gymnasium's initial push). None: the defaults.
+
+    Raises:
+        InvalidArgumentError: ``env_kwargs`` or its ``config`` is not a JSON object, or
+            ``env_kwargs`` names a ``layout`` (the trial's env key chooses the layout).
+    """
+    kwargs = (config or {}).get("env_kwargs") or {}
+    if not isinstance(kwargs, Mapping):
+        raise InvalidArgumentError(
+            f"env_kwargs: expected a JSON object of gymnasium.make keyword arguments, "
+            f"got {kwargs!r}"
+        )
+    if "layout" in kwargs:
+        raise InvalidArgumentError(
+            "env_kwargs: 'layout' is not a study option (each trial's env key chooses its "
+            "layout preset)"
+        )
+    cfg = kwargs.get("config")
+    if cfg is None:
+        return None
+    if not isinstance(cfg, Mapping):
+        raise InvalidArgumentError(
+            f"env_kwargs['config']: expected a JSON object (the physics/reward config of "
+            f"sasc.envs.LanderEnv), got {cfg!r}"
+        )
+    return dict(cfg)
+
+
 def shared_options(config: Mapping[str, Any] | None) -> dict[str, Any]:
     """``SafetyController`` options of a study config: its ``shared_kwargs`` over its
     ``preset`` (``--option preset=paper``), if any."""
@@ -49,6 +91,7 @@ def make_env(env_key: str, paradigm: str, config: Mapping[str, Any] | None = Non
         The env.
     """
     check_keys(env_key, paradigm)
+    env_config(config)  # the checks the core path makes, so both paths refuse alike
     config = config or {}
     env = gym.make(ENV_IDS[env_key], **dict(config.get("env_kwargs", {})))
     if paradigm == "shared":
@@ -64,14 +107,22 @@ _CORES: dict[str, Any] = {}
 _CONTROLLERS: dict[tuple[str, str], Any] = {}
 
 
-def trial_core(env_key: str) -> Any:
-    """The (cached, per process) Rust core of a study env."""
-    core = _CORES.get(env_key)
+def trial_core(env_key: str, config: Mapping[str, Any] | None = None) -> Any:
+    """The (cached, per process) Rust core of a study env.
+
+    Args:
+        env_key: "open", "moving" or "passage".
+        config: The physics/reward config (:func:`env_config`; None: the defaults).
+    """
+    cfg = json.dumps(dict(config), sort_keys=True) if config else None
+    key = env_key if cfg is None else f"{env_key} {cfg}"
+    core = _CORES.get(key)
     if core is None:
         from sasc import _sasc
 
-        core = _sasc.LanderCore(_sasc.preset_layout(env_key))
-        _CORES[env_key] = core
+        layout = _sasc.preset_layout(env_key)
+        core = _sasc.LanderCore(layout) if cfg is None else _sasc.LanderCore(layout, cfg)
+        _CORES[key] = core
     return core
 
 
@@ -94,4 +145,12 @@ def trial_controller(env_key: str, shared_kwargs: Mapping[str, Any] | None = Non
     return ctrl
 
 
-__all__ = ["check_keys", "make_env", "shared_options", "trial_controller", "trial_core"]
+__all__ = [
+    "WORLD_OPTIONS",
+    "check_keys",
+    "env_config",
+    "make_env",
+    "shared_options",
+    "trial_controller",
+    "trial_core",
+]
