@@ -590,3 +590,35 @@ def test_a_near_ideal_pilot_flies_longer_paths_than_the_papers_passage_mean():
             still.append(np.hypot(np.diff(s[:, 0]), np.diff(s[:, 1])).sum())
     assert len(still) >= 8 and np.std(still) < 0.8 < np.std(paths["passage"]), still
     assert 28.3 + 0.8 < np.mean(still) < np.mean(paths["passage"]) - 1.0, still
+
+
+def test_a_pilot_that_eases_off_while_it_dodges_takes_longer():
+    # dodge_speed: a calm pilot that keeps a third of its speed while it dodges the
+    # moving circles crosses later than one that dodges at full speed, and is not hit
+    # more. Default 1 (no easing off), drawn last. Development seeds 1-6.
+    from dataclasses import replace
+
+    from sasc.operators.trial import fly_layout, trial_core
+
+    calm = {"motor_noise": 0.0, "bang_bang": 0.0, "lapse_rate": 0.0, "overgain": 1.0}
+    calm |= {"a_main_belief": 1.0, "b_side_belief": 1.0, "margin": 0.8, "cruise_height": 7.0}
+    calm |= {"cruise_speed": 1.5, "internal_model": True, "tap_threshold": 0.15}
+    calm |= {"wait_prob": 0.0}
+
+    def flights(share):
+        op = SimulatedOperator(OperatorParams(**calm, dodge_speed=share))
+        runs = [fly_layout(trial_core("moving"), op, seed, 60.0) for seed in range(1, 7)]
+        return [o for o, _ in runs], [float(traj["t"][-1]) for _, traj in runs]
+
+    full, full_t = flights(1.0)
+    eased, eased_t = flights(0.3)
+    assert eased.count("success") >= full.count("success") - 1, (full, eased)
+    assert np.mean(eased_t) > np.mean(full_t) + 1.0, (full_t, eased_t)
+    assert all(p.dodge_speed == 1.0 for p in make_population(10, 3))
+    eased_pop = make_population(10, 3, replace(PopulationConfig(), dodge_speed_range=(0.3, 0.7)))
+    assert all(0.3 <= p.dodge_speed <= 0.7 for p in eased_pop)
+    assert [replace(p, dodge_speed=1.0) for p in eased_pop] == make_population(10, 3)
+    with pytest.raises(InvalidArgumentError, match="dodge_speed"):
+        OperatorParams(dodge_speed=1.5)
+    with pytest.raises(InvalidArgumentError, match="dodge_speed_range"):
+        PopulationConfig(dodge_speed_range=(0.5, 1.2))

@@ -24,7 +24,7 @@ from sasc.operators.simulated import OperatorParams, known_fields
 
 # Config fields drawn into an OperatorParams probability or share, so at most 1
 # (bang_bang_max is capped at 1 when drawn, so it may exceed it).
-_SHARE_FIELDS = ("wait_prob_range", "anticipation_range", "tap_threshold")
+_SHARE_FIELDS = ("wait_prob_range", "anticipation_range", "tap_threshold", "dodge_speed_range")
 
 
 @dataclass(frozen=True)
@@ -68,6 +68,9 @@ class PopulationConfig:
             ``POPULATIONS["view-extrapolation"]``).
         wait_prob_range: Range of the probability it waits for a moving obstacle rather
             than dodging it on the move (``OperatorParams.wait_prob``).
+        dodge_speed_range: Range of the share of its forward speed it keeps while it
+            dodges a moving obstacle (``OperatorParams.dodge_speed``; (1, 1): no easing
+            off).
         wait_aside: Every participant's ``OperatorParams.wait_aside`` (a waiting pilot
             steps out of the obstacle's way; off in the calibrated population, whose fits
             with it on were not adopted: docs/operators.md, fits 5 and 6).
@@ -108,6 +111,7 @@ class PopulationConfig:
     tight_gain_logsd: float = 0.5
     height_drift_range: tuple[float, float] = (0.172838, 0.672838)
     wait_prob_range: tuple[float, float] = (0.0, 0.4)
+    dodge_speed_range: tuple[float, float] = (1.0, 1.0)
     wait_aside: bool = False
     internal_model: bool = True
     tap_threshold: float = 0.15
@@ -233,6 +237,7 @@ def make_participant(
         hesitate_s=uni(c.hesitate_range),
         tight_gain=1.0 + logn(c.tight_gain_median, c.tight_gain_logsd),
         height_drift=uni(c.height_drift_range),
+        dodge_speed=uni(c.dodge_speed_range),
         # Not drawn: the same for every participant.
         wait_aside=bool(c.wait_aside),
         internal_model=bool(c.internal_model),

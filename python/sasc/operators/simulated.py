@@ -86,6 +86,10 @@ class OperatorParams:
             naive flaws fade.
         dodge_up: Probability it climbs over (rather than ducks under) a moving obstacle.
         wait_prob: Probability it waits for a moving obstacle instead of dodging.
+        dodge_speed: Share of its wanted forward speed it keeps while it dodges a moving
+            obstacle (1 = all): people ease off the forward stick while they climb over
+            or duck under something coming at them, their attention on the vertical
+            manoeuvre and on the obstacle.
         wait_aside: A waiting pilot holds its x and steps out of the obstacle's way (to
             the height a dodger would take) until it has passed, as people who wait for
             a ball coming at them do; False (both named populations): it hovers where it
@@ -150,6 +154,7 @@ class OperatorParams:
     dodge_up: float = 0.7
     wait_prob: float = 0.2
     wait_aside: bool = False
+    dodge_speed: float = 1.0
     anticipation: float = 0.5
     sprint: float = 0.5
     reaim_s: float = 6.0
@@ -177,6 +182,7 @@ class OperatorParams:
             if not getattr(self, name) > 0.0:
                 raise InvalidArgumentError(f"OperatorParams.{name} must be > 0")
         unit: tuple[str, ...] = ("bang_bang", "stuck_prob", "dodge_up", "wait_prob")
+        unit += ("dodge_speed",)
         for name in (*unit, "anticipation", "tap_threshold"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise InvalidArgumentError(f"OperatorParams.{name} must lie in [0, 1]")
@@ -568,7 +574,7 @@ class SimulatedOperator:
         if self._dodge is None:
             return y_ref, vx_ref
         target, _, hold = self._dodge
-        return (y_ref if math.isnan(target) else target), (0.0 if hold else vx_ref)
+        return (y_ref if math.isnan(target) else target), (0.0 if hold else vx_ref * p.dodge_speed)
 
 
 __all__ = ["TRUE_A_MAIN", "TRUE_B_SIDE", "OperatorParams", "SimulatedOperator"]
