@@ -253,14 +253,14 @@ def summarise(episodes: list[Episode], demo_paths: list[np.ndarray] | PathIndex)
 
 def _run_options(run_dir: Path) -> dict[str, Any]:
     """The trial function's settings of a run (as ``sasc.operators.trial`` reads them)."""
+    from sasc.operators.trial import trial_options
     from sasc.study.storage import load_config
 
     try:
-        config = dict(load_config(run_dir))
+        config = load_config(run_dir)
     except FileNotFoundError:  # not a run directory; a damaged config.json is an error
         return {}
-    opts = dict(config.pop("options", None) or {})
-    return {**config, **opts}
+    return trial_options(config)
 
 
 BACKENDS = ("core", "gym")

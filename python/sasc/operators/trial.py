@@ -40,8 +40,9 @@ from sasc.study.protocol import PARADIGMS
 DEFAULT_MAX_TIME_S = 60.0
 
 
-def _options(config: Mapping[str, Any] | None) -> dict[str, Any]:
-    """The study config with its ``options`` (the trial function's settings) on top."""
+def trial_options(config: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The study config with its ``options`` (the trial function's settings) on top: what
+    :func:`run_trial` reads, and pi_il's evaluation of a run with it."""
     config = dict(config or {})
     opts = dict(config.pop("options", None) or {})
     if "population_seed" not in opts and "seed" in config:
@@ -74,7 +75,7 @@ def run_trial(
             return spec.get(name, default)
         return getattr(spec, name, default)
 
-    config = _options(config)
+    config = trial_options(config)
     participant = int(get("participant", 0))
     env_key, paradigm = str(get("env")), str(get("paradigm"))
     check_keys(env_key, paradigm)
@@ -111,4 +112,5 @@ __all__ = [
     "shared_options",
     "trial_controller",
     "trial_core",
+    "trial_options",
 ]
