@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import math
 import sys
 
 from sasc.errors import SascError
@@ -63,13 +64,56 @@ def run_options(args) -> dict:
     }
 
 
+# Flags of ``sasc study run`` that only one kind of study uses, with the value they
+# have when not given: the other kind refuses them rather than drop them unread.
+_HUMAN_ONLY_FLAGS = {
+    "participant": None,
+    "training": None,
+    "no_mode_indicator": False,
+    "device": "keyboard",
+    "dominant": "right",
+    "gamepad_config": None,
+}
+_SIMULATED_ONLY_FLAGS = {
+    "trial_fn": None,
+    "workers": None,
+    "executor": "local",
+    "address": None,
+    "with_il": False,
+}
+
+
+def _flags_given(args, flags: dict) -> list[str]:
+    return [
+        "--" + k.replace("_", "-") for k, unset in flags.items() if getattr(args, k, unset) != unset
+    ]
+
+
 def _cmd_study_run(args) -> int:
     from sasc.study.runner import OPERATOR_HUMAN  # noqa: PLC0415 - lazy: fast --help
 
-    if getattr(args, "operator", None) == OPERATOR_HUMAN:  # one person's session
+    human = getattr(args, "operator", None) == OPERATOR_HUMAN
+    wrong = _flags_given(args, _SIMULATED_ONLY_FLAGS if human else _HUMAN_ONLY_FLAGS)
+    if wrong:
+        other = "simulated participants" if human else "a person's session (--operator human)"
+        verb = "is an option" if len(wrong) == 1 else "are options"
+        print(f"sasc study run: {', '.join(wrong)} {verb} for {other} only", file=sys.stderr)
+        return 2
+    if human:  # one person's session
         from sasc.human.cli import run_human_study  # noqa: PLC0415
 
         return run_human_study(args)
+    options = dict(args.option or [])
+    if args.time_limit is not None:  # the simulated study's trial limit is max_time_s
+        if not (math.isfinite(args.time_limit) and args.time_limit > 0):
+            print(
+                f"sasc study run: --time-limit must be > 0, got {args.time_limit}", file=sys.stderr
+            )
+            return 2
+        if options.get("max_time_s", args.time_limit) != args.time_limit:
+            print("sasc study run: --time-limit and --option max_time_s differ", file=sys.stderr)
+            return 2
+        options["max_time_s"] = args.time_limit
     from pathlib import Path  # noqa: PLC0415
 
     from sasc.analysis.report import write_report  # noqa: PLC0415 - lazy: fast --help
@@ -82,6 +126,7 @@ def _cmd_study_run(args) -> int:
     )
 
     given = [args.participants, args.trials, args.seed, args.envs, args.trial_fn, args.option]
+    given.append(args.time_limit)
     if all(v is None for v in given) and (Path(args.out) / "config.json").exists():
         config = None  # resume the stored study as it was configured
     else:
@@ -91,7 +136,7 @@ def _cmd_study_run(args) -> int:
             envs=tuple(ENVS if args.envs is None else args.envs),
             seed=0 if args.seed is None else args.seed,
             trial_fn=DEFAULT_TRIAL_FN if args.trial_fn is None else args.trial_fn,
-            options=dict(args.option or []),
+            options=options,
         )
     try:
         result = run_study(args.out, config, **run_options(args))

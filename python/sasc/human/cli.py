@@ -79,7 +79,7 @@ def add_study_options(run: argparse.ArgumentParser) -> None:
         type=float,
         default=None,
         metavar="S",
-        help="trial time limit in seconds (60)",
+        help="trial time limit in seconds (60); a simulated study takes it too",
     )
     add_device_options(g)
     run.epilog = controls_epilog()
