@@ -120,7 +120,39 @@ def test_calibration_command_check_writes_figures(tmp_path, capsys):
     assert main([*argv, "--trials", "1", "--workers", "1"]) == 0
     out = json.loads((tmp_path / "check.json").read_text())
     assert out["objective"] == pytest.approx(sum(v * v for v in out["residuals"].values()))
+    assert "knobs" not in out["settings"]  # a check fits none
     assert "user-only first success" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("bad", "message"),
+    [
+        (["--population", "nosuch"], "--population: cannot read 'nosuch'"),
+        (["--draws", "0"], "--draws must be between 1 and 10"),
+        (["--draws", "20"], "--draws must be between 1 and 10"),  # was clipped to 10
+        (["--draws", "-2"], "--draws must be between 1 and 10"),  # was 8 draws
+        (["--workers", "0"], "--workers must be >= 1, got 0"),
+        (["--participants", "0"], "--participants must be >= 1, got 0"),
+        (["--trials", "0"], "--trials must be >= 1, got 0"),
+        (["--max-evals", "0"], "--max-evals must be >= 1, got 0"),
+        (["--seeds", "101"], "--seeds=101 is a reporting seed"),
+        (["--knobs", "speed"], "knobs must be distinct names"),
+        (["--check", "--knobs", "speed_median"], "--check evaluates the base config only"),
+        (["--check", "--max-evals", "3"], "--check evaluates the base config only"),
+    ],
+)
+def test_calibration_command_refuses_bad_arguments_before_flying(
+    tmp_path, capsys, monkeypatch, bad, message
+):
+    def no_flight(*args, **kwargs):
+        raise AssertionError("flew before the arguments were checked")
+
+    monkeypatch.setattr("sasc.operators.calibration.fly_draw", no_flight)
+    with pytest.raises(SystemExit) as e:
+        main(["--out", str(tmp_path), "--workers", "1", *bad])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "usage:" in err and message in err, err
 
 
 def test_calibration_command_takes_a_base_population(tmp_path, capsys):

@@ -145,6 +145,36 @@ def test_bad_axis_maps_and_participants_are_clear_errors(tmp_path):
         parse_participant("Alice")
 
 
+def test_dominant_is_never_dropped_unnoticed_by_a_gamepad_config(tmp_path, monkeypatch):
+    # --dominant used to be ignored whenever an axis-map file existed (the default path
+    # too): a left-handed participant on a right-calibrated machine flew its map.
+    import warnings
+
+    for hand in ("right", "left"):
+        assert AxisMap.for_hand(hand).hand == hand
+    assert AxisMap.for_hand("left", "joystick").hand is None  # joystick numbering varies
+    assert AxisMap(main_axis=3, side_axis=2).hand is None  # one stick: no hand's layout
+    monkeypatch.setenv("XDG_CONFIG_HOME", str(tmp_path))
+    assert load_axis_map(None, "left") == AxisMap.for_hand("left")  # no file: --dominant
+    default = save_axis_map(tmp_path / "sasc" / "gamepad.json", AxisMap.for_hand("right"))
+    for path in (None, default):
+        with pytest.raises(InvalidArgumentError, match=r"--dominant left: .*is the right hand"):
+            load_axis_map(path, "left")
+    left = save_axis_map(tmp_path / "left.json", AxisMap.for_hand("left"))
+    joystick = AxisMap(main_axis=4, side_axis=0, backend="joystick")
+    save_axis_map(tmp_path / "pad.json", joystick)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the default hand, or a match: silent, as before
+        assert load_axis_map(None) == AxisMap.for_hand("right")
+        assert load_axis_map(left) == AxisMap.for_hand("left")  # "right" may be unasked
+        assert load_axis_map(left, "left") == AxisMap.for_hand("left")
+        assert load_axis_map(tmp_path / "pad.json") == joystick
+    with pytest.warns(UserWarning, match=r"--dominant left is not applied: .*pad\.json"):
+        assert load_axis_map(tmp_path / "pad.json", "left") == joystick
+    with pytest.raises(InvalidArgumentError, match="dominant must be"):
+        load_axis_map(left, "both")
+
+
 def test_help_shows_the_key_map_in_plain_text(capsys):
     from sasc.cli import build_parser
 

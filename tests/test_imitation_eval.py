@@ -170,3 +170,46 @@ def test_pi_il_rollouts_fly_the_runs_world_on_both_backends():
         assert np.all(x == x[0]), backend
         pushed = rollout("open", Hover(), **kw).traj["states"][:, 0]
         assert np.ptp(pushed) > 1e-3, backend
+
+
+# -- bad input is refused before any rollout ---------------------------------------------
+
+
+def test_time_limit_takes_an_explicit_zero_as_a_limit_to_refuse():
+    from sasc.errors import InvalidArgumentError
+    from sasc.imitation.evaluate import rollout, time_limit
+    from sasc.operators.trial import DEFAULT_MAX_TIME_S
+
+    assert time_limit(None) == DEFAULT_MAX_TIME_S
+    assert time_limit(None, {"max_time_s": 5}) == 5.0
+    assert time_limit(2.5, {"max_time_s": 5}) == 2.5
+    # `max_time_s or ...` used to fly 0 s as the run's limit (or 60 s)
+    for bad in (0, 0.0, -1.0, math.inf, math.nan, True, "5"):
+        with pytest.raises(InvalidArgumentError, match="max_time_s: expected finite seconds"):
+            time_limit(bad, {"max_time_s": 5})
+    with pytest.raises(InvalidArgumentError, match="max_time_s"):
+        rollout("open", None, shared=False, seed=0, max_time_s=0.0)
+
+
+def test_evaluate_run_refuses_an_asked_env_it_cannot_evaluate(tmp_path):
+    # --env used to skip an env without a policy or demonstrations silently.
+    from sasc.errors import InvalidArgumentError
+    from sasc.imitation.evaluate import evaluate_run
+    from synthetic_demos import write_run
+
+    run = write_run(tmp_path / "run", trials=2, steps=20)  # "open" demonstrations only
+    with pytest.raises(InvalidArgumentError, match="'open' has no trained policy"):
+        evaluate_run(run, envs=["open"], progress=False)
+    (run / "il").mkdir(exist_ok=True)
+    (run / "il" / "policy-open.mlp.json").write_text("not read: refused first")
+    with pytest.raises(InvalidArgumentError, match="'moving' has no trained policy"):
+        evaluate_run(run, envs=["open", "moving"], progress=False)
+    with pytest.raises(InvalidArgumentError, match=r"'open' has no trained policy \(il/policy-all"):
+        evaluate_run(run, envs=["open"], pooled=True, progress=False)
+    (run / "il" / "policy-all.mlp.json").write_text("not read: refused first")
+    with pytest.raises(InvalidArgumentError, match="'moving' has no successful demonstrations"):
+        evaluate_run(run, envs=["open", "moving"], progress=False)
+    with pytest.raises(InvalidArgumentError, match="envs: expected keys of"):
+        evaluate_run(run, envs=["moon"], progress=False)
+    with pytest.raises(InvalidArgumentError, match="max_time_s: expected finite seconds"):
+        evaluate_run(run, max_time_s=0.0, progress=False)

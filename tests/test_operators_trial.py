@@ -148,3 +148,16 @@ def test_bad_world_options_are_refused_with_their_name():
             run_trial(spec, None, {"options": options})
     with pytest.raises(InvalidArgumentError, match="'layout' is not a study option"):
         make_env("open", "user", {"env_kwargs": {"layout": "passage"}})
+
+
+def test_run_trial_refuses_an_option_it_would_not_read():
+    from sasc.operators.trial import check_trial_options
+
+    spec = {"participant": 0, "env": "open", "paradigm": "user", "trial": 0, "seed": 1}
+    with pytest.raises(InvalidArgumentError, match=r"\['populaton'\] not read"):
+        run_trial(spec, None, {"options": {"populaton": "default"}})
+    check_trial_options({"population": "view-extrapolation", "max_time_s": 5}, build=True)
+    with pytest.raises(InvalidArgumentError, match="unknown population"):
+        check_trial_options({"population": "nosuch"}, build=True)
+    with pytest.raises(InvalidArgumentError, match="env_kwargs"):
+        check_trial_options({"env_kwargs": {"config": {"physics": {"bogus": 1}}}}, build=True)

@@ -55,3 +55,28 @@ def test_path_budget_command_prints_one_row_per_flight_set(capsys):
     out = capsys.readouterr().out.splitlines()
     assert out[0].startswith("| flights | successes | path")
     assert [r.split(" | ")[0] for r in out[2:]] == ["| all flaws", "| without lapse_rate"]
+
+
+@pytest.mark.parametrize(
+    ("bad", "message"),
+    [
+        (["--without", "lapse_rate", "courage"], "--without: unknown flaws ['courage']"),
+        (["--participants", "0"], "--participants must be >= 1, got 0"),
+        (["--population", "nosuch"], "--population: cannot read 'nosuch'"),
+        (["--seeds", "20", "101"], "--seeds=101 is a reporting seed"),
+    ],
+)
+def test_path_budget_command_refuses_bad_arguments_before_any_row_flies(
+    capsys, monkeypatch, bad, message
+):
+    # --without used to be refused only after the "all flaws" row had flown.
+    def no_flight(*args, **kwargs):
+        raise AssertionError("flew before the arguments were checked")
+
+    monkeypatch.setattr("sasc.operators.path_budget.fly_block", no_flight)
+    with pytest.raises(SystemExit) as e:
+        main(bad)
+    assert e.value.code == 2
+    captured = capsys.readouterr()
+    assert "usage:" in captured.err and message in captured.err, captured.err
+    assert captured.out == ""  # not even the table's header

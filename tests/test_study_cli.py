@@ -72,3 +72,41 @@ def test_time_limit_sets_a_simulated_studys_trial_limit(tmp_path, capsys):
     assert "differ" in capsys.readouterr().err
     assert main([*args, "--time-limit", "-1"]) == 2
     assert "--time-limit must be > 0" in capsys.readouterr().err
+
+
+def test_an_option_the_trial_function_cannot_use_is_refused_before_the_study(tmp_path, capsys):
+    out = tmp_path / "r"
+    base = ["study", "run", "--out", str(out), "--participants", "2", "--trials", "1",
+            "--envs", "open", "--no-progress"]  # fmt: skip
+    bad = [
+        (["populaton=x"], "['populaton'] not read by the trial function"),
+        (["operator=human"], "['operator'] not read"),  # would relabel the participants
+        (['env_kwargs={"max_episode_steps": 5}'], "['max_episode_steps'] not study options"),
+        (["shared_kwargs=5"], "shared_kwargs: expected a JSON object"),
+        (['shared_kwargs={"bogus": 1}'], "shared_kwargs / preset: invalid argument `bogus`"),
+        (["preset=paper", 'shared_kwargs={"preset": "default"}'], "differ"),
+        (["max_time_s=NaN"], "max_time_s: expected seconds > 0"),
+        (["population=nosuch"], "unknown population 'nosuch'"),
+    ]
+    for options, message in bad:
+        argv = [*base, *[a for o in options for a in ("--option", o)]]
+        assert main(argv) == 2, options
+        assert message in capsys.readouterr().err, options
+    assert not out.exists()
+    sweep = ["study", "sweep", "--seeds", "1", "2", "--out", str(out), "--participants", "2"]
+    assert main([*sweep, "--option", "population_seed=3"]) == 2
+    assert "same participants" in capsys.readouterr().err
+
+
+def test_il_flags_without_with_il_are_refused_and_bad_ones_before_the_study(tmp_path, capsys):
+    pytest.importorskip("torch")
+    out = tmp_path / "r"
+    base = ["study", "run", "--out", str(out), "--participants", "2", "--trials", "1",
+            "--envs", "open", "--no-progress"]  # fmt: skip
+    assert main([*base, "--il-epochs", "3", "--il-seed", "4"]) == 2
+    assert "--il-seed, --il-epochs: only with --with-il" in capsys.readouterr().err
+    assert main([*base, "--with-il", "--il-epochs", "0"]) == 2
+    assert "--il-* options: epochs" in capsys.readouterr().err
+    assert main([*base, "--with-il", "--il-episodes", "0"]) == 2
+    assert "--il-episodes: expected >= 1" in capsys.readouterr().err
+    assert not out.exists()

@@ -89,6 +89,14 @@ def _flags_given(args, flags: dict) -> list[str]:
     ]
 
 
+def _check_il(args) -> None:
+    """``--il-*`` checks, where the imitation options exist (torch installed)."""
+    if getattr(args, "il_flag_defaults", None) is not None:
+        from sasc.imitation.cli import check_il_args  # noqa: PLC0415
+
+        check_il_args(args)
+
+
 def _cmd_study_run(args) -> int:
     from sasc.study.runner import OPERATOR_HUMAN  # noqa: PLC0415 - lazy: fast --help
 
@@ -99,6 +107,7 @@ def _cmd_study_run(args) -> int:
         verb = "is an option" if len(wrong) == 1 else "are options"
         print(f"sasc study run: {', '.join(wrong)} {verb} for {other} only", file=sys.stderr)
         return 2
+    _check_il(args)
     if human:  # one person's session
         from sasc.human.cli import run_human_study  # noqa: PLC0415
 
@@ -130,6 +139,10 @@ def _cmd_study_run(args) -> int:
     if all(v is None for v in given) and (Path(args.out) / "config.json").exists():
         config = None  # resume the stored study as it was configured
     else:
+        if args.trial_fn in (None, DEFAULT_TRIAL_FN):
+            from sasc.operators.trial import check_trial_options  # noqa: PLC0415
+
+            check_trial_options(options, build=True)  # named now, not mid-study
         config = study_config(
             n_participants=20 if args.participants is None else args.participants,
             trials_per_cell=10 if args.trials is None else args.trials,
@@ -165,9 +178,27 @@ def _cmd_study_sweep(args) -> int:
 
         def after_seed(run_dir, seed):
             # Resumable: a seed whose imitation summary is stored is not trained again.
-            if not (run_dir / "il" / "summary.json").exists():
+            if (run_dir / "il" / "summary.json").exists():
+                print(
+                    f"seed {seed}: {run_dir / 'il'} is stored, not trained again (remove it "
+                    "to train with other --il-* options)"
+                )
+            else:
                 run_il_step(run_dir, args, eval_seed=seed)
 
+    _check_il(args)
+    options = dict(args.option or [])
+    if "population_seed" in options:
+        print(
+            "sasc study sweep: --option population_seed would give every seed the same "
+            "participants; the sweep's --seeds are the population seeds",
+            file=sys.stderr,
+        )
+        return 2
+    if args.trial_fn in (None, DEFAULT_TRIAL_FN):
+        from sasc.operators.trial import check_trial_options  # noqa: PLC0415
+
+        check_trial_options(options, build=True)
     summary = run_sweep(
         args.out,
         args.seeds,
@@ -175,7 +206,7 @@ def _cmd_study_sweep(args) -> int:
         trials_per_cell=args.trials,
         envs=args.envs,
         trial_fn=args.trial_fn or DEFAULT_TRIAL_FN,
-        options=dict(args.option or []),
+        options=options,
         after_seed=after_seed,
         **run_options(args),
     )
@@ -273,7 +304,7 @@ def _add_study(subparsers) -> None:
     except ImportError:
         pass
     else:  # per seed: evaluation starts drawn from the population seed
-        add_study_il_options(sweep, episodes=30)
+        add_study_il_options(sweep, episodes=30, sweep=True)
     sweep.set_defaults(func=_cmd_study_sweep)
     report = sub.add_parser(
         "report",

@@ -37,6 +37,7 @@ def _cmd_safety(args) -> int:
         args.layout_seed,
         population,
     )
+    _check_matrix(args, worlds, operators, cells)
     t0 = time.perf_counter()
     data = safety.run_bench(args.out, cells, **run_options(args))
     unavailable = sum("unavailable" in c for c in data["cells"])
@@ -45,6 +46,42 @@ def _cmd_safety(args) -> int:
         f"{args.out}/results.json, table.md, heatmap.png"
     )
     return 0
+
+
+def _check_matrix(args, worlds: list[str], operators: list[str], cells: list) -> None:
+    """Refuse a matrix that drops an option the user gave, or flies nothing.
+
+    ``safety.matrix`` skips pi_il without a policy and the finish-line operators in
+    worlds without one; that is how the full default matrix adapts, but an option no
+    cell reads (or a run of 0 cells) was reported as success.
+    """
+    from sasc.bench.matrix import FINISH_ONLY  # noqa: PLC0415
+    from sasc.errors import InvalidArgumentError  # noqa: PLC0415
+
+    if args.operators and "pi_il" in args.operators and args.il_policy is None:
+        raise InvalidArgumentError("--operators pi_il needs --il-policy (the policy file)")
+    flown = {c.operator for c in cells}
+    for option, value, operator in (
+        ("--il-policy", args.il_policy, "pi_il"),
+        ("--population", args.population, "population"),
+    ):
+        if value is None or operator in flown:
+            continue
+        if operator not in operators:
+            where = "--operators" if args.operators else "--quick's operators"
+            why = f"{where} ({' '.join(operators)}) leave out {operator}"
+        else:
+            why = f"{operator} flies only in worlds with a finish line, none of {' '.join(worlds)}"
+        raise InvalidArgumentError(
+            f"{option} is used by no cell of this matrix: {why}; add {operator} to "
+            f"--operators or drop {option}"
+        )
+    if not cells:
+        raise InvalidArgumentError(
+            f"the matrix has no cells: no operator of --operators ({' '.join(operators)}) "
+            f"flies in --worlds ({' '.join(worlds)}); {', '.join(sorted(FINISH_ONLY))} fly "
+            "only in worlds with a finish line (docs/benchmark.md)"
+        )
 
 
 def _cmd_summary(args) -> int:
@@ -70,6 +107,17 @@ def _cmd_counterfactual(args) -> int:
             "figures, choose nothing on them (docs/evaluation.md)",
             file=sys.stderr,
         )
+    from sasc.errors import InvalidArgumentError  # noqa: PLC0415
+
+    # As in sasc bench safety: an option the flown operator does not read is refused.
+    for option, value, operator in (
+        ("--il-policy", args.il_policy, "pi_il"),
+        ("--population", args.population, "population"),
+    ):
+        if value is not None and args.operator != operator:
+            raise InvalidArgumentError(
+                f"{option} is for --operator {operator}, got --operator {args.operator}"
+            )
     population = None if args.population is None else population_arg(args.population)
     configs = [] if args.config == ALONE else [args.config]
     column = columns(configs)[-1]
@@ -92,10 +140,21 @@ def _cmd_counterfactual(args) -> int:
             file=sys.stderr,
         )
         return 2
+    out = Path(args.out) if args.out else None
+    if out is not None:  # before the flights: a bad --out failed only once they were done
+        if out.is_dir():
+            raise InvalidArgumentError(f"--out {args.out!r}: expected a file, got a directory")
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise InvalidArgumentError(
+                f"--out {args.out!r}: cannot create its directory: {e}"
+            ) from e
+    safety.check_il_policies([cell])
     result = cf.counterfactual(cell, args.episode, args.at, args.horizon)
     print(cf.markdown(result))
-    if args.out:
-        Path(args.out).write_text(json.dumps(result, indent=1))
+    if out is not None:
+        out.write_text(json.dumps(result, indent=1))
         print(f"written: {args.out}")
     return 0
 

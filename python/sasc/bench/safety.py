@@ -30,7 +30,7 @@ from sasc.bench.matrix import (
     WORLDS,
     columns,
 )
-from sasc.errors import InvalidArgumentError
+from sasc.errors import InvalidArgumentError, SascError
 from sasc.operators.population import PopulationConfig
 
 #: The default benchmark seed (a development seed, docs/evaluation.md).
@@ -41,6 +41,10 @@ QUICK_EPISODES = 3
 #: The ``--quick`` matrix: one world per kind, the key operators.
 QUICK_WORLDS = ("moving", "random-0", "box2d-gap", "gym-lander", "pymunk-moving")
 QUICK_OPERATORS = ("pilot", "noisy", "adversarial", "autonomy")
+
+
+class CellError(SascError, RuntimeError):
+    """A benchmark cell raised while it was flown (the cells done before it are stored)."""
 
 
 @dataclass(frozen=True)
@@ -224,6 +228,24 @@ def _stored(path: Path, cell: Cell) -> dict[str, Any] | None:
     return data if stored == asdict(cell) else None
 
 
+def check_il_policies(cells: list[Cell]) -> None:
+    """Load each pi_il cell's policy once here, so a bad file stops the run before
+    any cell is flown (in a worker it failed only when its cell came up)."""
+    paths = sorted({c.il_policy for c in cells if c.operator == "pi_il" and c.il_policy})
+    if not paths:
+        return
+    from sasc.imitation.policy import ILPolicy
+
+    for path in paths:
+        try:
+            ILPolicy.load(path)
+        except (OSError, SascError) as e:
+            raise InvalidArgumentError(
+                f"il_policy (--il-policy {path!r}): expected a pi_il policy file "
+                f"(.pt with its .json): {e}"
+            ) from e
+
+
 def run_bench(
     out: str | Path,
     cells: list[Cell],
@@ -244,14 +266,25 @@ def run_bench(
 
     Returns:
         The results dict written to ``results.json``.
+
+    Raises:
+        InvalidArgumentError: bad executor options, an unloadable pi_il policy or an
+            ``out`` that cannot be a directory (checked before any cell is flown).
+        CellError: a cell raised; it names the cell and the error.
     """
     from tqdm import tqdm
 
     from sasc.bench.report import write_outputs
-    from sasc.study.executors import make_executor
+    from sasc.study.executors import TaskError, check_executor, make_executor
 
+    # Before the output directory exists: a refused run leaves nothing behind.
+    check_executor(executor, workers, address)
+    check_il_policies(cells)
     out = Path(out)
-    (out / "cells").mkdir(parents=True, exist_ok=True)
+    try:
+        (out / "cells").mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InvalidArgumentError(f"out ({str(out)!r}): expected a directory: {e}") from e
     results: dict[str, dict[str, Any]] = {}
     todo = []
     for cell in cells:
@@ -266,7 +299,15 @@ def run_bench(
             for cell in todo:
                 ex.submit(cell.key, run_cell, cell)
             while ex.pending():
-                key, result = ex.next_done()
+                try:
+                    key, result = ex.next_done()
+                except TaskError as e:
+                    # A SascError, so the CLI prints it instead of a traceback.
+                    bar.close()
+                    raise CellError(
+                        f"cell {e.tag} failed: {e} (the cells flown so far are stored "
+                        f"under {out / 'cells'}; rerunning resumes)"
+                    ) from e.error
                 _atomic_json(out / "cells" / f"{key}.json", result)
                 results[key] = result
                 bar.update(1)
@@ -294,7 +335,9 @@ __all__ = [
     "QUICK_OPERATORS",
     "QUICK_WORLDS",
     "Cell",
+    "CellError",
     "available",
+    "check_il_policies",
     "episode_seed",
     "matrix",
     "run_bench",

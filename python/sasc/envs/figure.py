@@ -3,7 +3,9 @@
 
 from __future__ import annotations
 
-import sys
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
 
 import gymnasium as gym
 import matplotlib
@@ -11,6 +13,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.backend_bases import FigureCanvasBase  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
 from sasc.envs import ENV_IDS, Layout, ScriptedPilot  # noqa: E402
@@ -79,5 +82,24 @@ def draw(path: str) -> None:
     fig.savefig(path, dpi=90)
 
 
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m sasc.envs.figure [OUT]``: draws the figure to OUT."""
+    ap = argparse.ArgumentParser(prog="python -m sasc.envs.figure", description=__doc__)
+    ap.add_argument(
+        "out", nargs="?", default="docs/layouts.png", help="image file (default: %(default)s)"
+    )
+    a = ap.parse_args(argv)
+    # Checked before the three flights: savefig would fail only after them.
+    out = Path(a.out)
+    formats = FigureCanvasBase.get_supported_filetypes()
+    # No suffix: savefig appends its default format (.png), as before.
+    if out.suffix and out.suffix.lstrip(".").lower() not in formats:
+        ap.error(f"out: expected a file name ending in one of {sorted(formats)}, got {a.out!r}")
+    if not out.parent.is_dir():
+        ap.error(f"out: directory {str(out.parent)!r} does not exist")
+    draw(str(out))
+    return 0
+
+
 if __name__ == "__main__":
-    draw(sys.argv[1] if len(sys.argv) > 1 else "docs/layouts.png")
+    raise SystemExit(main())

@@ -7,6 +7,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from sasc.errors import InvalidArgumentError
 from sasc.human.devices import DEVICES, HANDS, default_axis_map_path, key_map_lines
 from sasc.study.runner import OPERATOR_KINDS, OPERATOR_SIMULATED
 
@@ -97,8 +98,13 @@ def make_io(args: argparse.Namespace, title: str):
     from sasc.human.screens import Screen
     from sasc.operators.human import HumanOperator
 
+    if args.device != "gamepad" and args.gamepad_config is not None:
+        raise InvalidArgumentError("--gamepad-config: only with --device gamepad")
+    # A keyboard has no axes: a pad's calibration file must not refuse its --dominant.
+    axis_map = (
+        load_axis_map(args.gamepad_config, args.dominant) if args.device == "gamepad" else None
+    )
     pygame.init()
-    axis_map = load_axis_map(args.gamepad_config, args.dominant)
     operator = HumanOperator(args.device, args.dominant, axis_map)
     operator.open_device()  # a missing pad is reported before a window opens
     return TrialIO(Screen(title), PygameEvents(), RealClock(), InterruptFlag(), operator)

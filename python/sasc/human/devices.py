@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -124,6 +125,21 @@ class AxisMap:
             backend=backend,
         )
 
+    @property
+    def hand(self) -> str | None:
+        """The hand this is :meth:`for_hand`'s layout of (its main engine on that hand's
+        stick forward, the side engines on the other's sideways), else None: a
+        joystick-backend map (axis numbers vary by pad) or any other layout."""
+        if self.backend != "controller":
+            return None
+        for hand, other in (("right", "left"), ("left", "right")):
+            if (self.main_axis, self.side_axis) == (
+                CONTROLLER_AXES[f"{hand}_y"],
+                CONTROLLER_AXES[f"{other}_x"],
+            ):
+                return hand
+        return None
+
     def to_dict(self) -> dict[str, Any]:
         """The map as a JSON-able dict (the config file's content)."""
         return asdict(self)
@@ -152,9 +168,18 @@ def load_axis_map(path: str | os.PathLike | None, dominant: str = "right") -> Ax
     """The axis map in ``path`` (default :func:`default_axis_map_path`), if it exists;
     otherwise :meth:`AxisMap.for_hand` of ``dominant``.
 
+    A file's map is the pad's calibration and wins over ``dominant``. ``"right"`` is the
+    ``--dominant`` default, so only ``"left"`` is surely asked for: it is refused with a
+    map that is plainly the right hand's (:attr:`AxisMap.hand`), and warned about
+    (``UserWarning`` naming the file) with a map of unknown hand, rather than dropped
+    unnoticed.
+
     Raises:
-        InvalidArgumentError: if the file exists but is not a valid axis map.
+        InvalidArgumentError: if the file exists but is not a valid axis map, or is the
+            right hand's layout while ``dominant`` is ``"left"``.
     """
+    if dominant not in HANDS:
+        raise InvalidArgumentError(f"dominant must be 'right' or 'left', got {dominant!r}")
     p = default_axis_map_path() if path is None else Path(path)
     if not p.exists():
         if path is not None:
@@ -166,7 +191,22 @@ def load_axis_map(path: str | os.PathLike | None, dominant: str = "right") -> Ax
         data = json.loads(p.read_text())
     except (OSError, json.JSONDecodeError) as e:
         raise InvalidArgumentError(f"gamepad config {p} is not readable JSON: {e}") from e
-    return AxisMap.from_dict(data)
+    m = AxisMap.from_dict(data)
+    if dominant != "right" and m.hand != dominant:
+        if m.hand is not None:
+            raise InvalidArgumentError(
+                f"--dominant {dominant}: the gamepad config {p} is the {m.hand} hand's "
+                f"layout (main engine on axis {m.main_axis}); recalibrate with "
+                "`sasc fly --calibrate`, or give another map with --gamepad-config"
+            )
+        warnings.warn(
+            f"--dominant {dominant} is not applied: the gamepad config {p} is used as "
+            f"calibrated (main engine on axis {m.main_axis}, side engines on axis "
+            f"{m.side_axis}); recalibrate with `sasc fly --calibrate` if that is not "
+            f"the {dominant} hand's layout",
+            stacklevel=2,
+        )
+    return m
 
 
 def save_axis_map(path: str | os.PathLike, axis_map: AxisMap) -> Path:

@@ -37,7 +37,7 @@ from sasc.human.flight import (
 )
 from sasc.human.screens import OUTCOME_TEXT, PARADIGM_NAMES
 from sasc.operators.human import ABORT_WINDOW
-from sasc.operators.trial_env import WORLD_OPTIONS, env_config, make_env
+from sasc.operators.trial_env import WORLD_OPTIONS, check_world, make_env
 from sasc.study.outcomes import ABORTED
 from sasc.study.protocol import ENVS, ParticipantPlan, TrialSpec, participant_label
 from sasc.study.runner import (
@@ -128,7 +128,7 @@ def human_study_config(
         raise InvalidArgumentError(
             f"options: a human study takes only {list(WORLD_OPTIONS)}, got {unknown}"
         )
-    env_config(world)  # refused now, before a window opens, not at the first trial
+    check_world(world, build=bool(world))  # refused now, before a window opens
     options = {
         **world,
         "operator": OPERATOR_HUMAN,

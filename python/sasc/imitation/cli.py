@@ -72,6 +72,10 @@ def _train(args: argparse.Namespace) -> int:
         return 0
     if args.out is not None:
         raise InvalidArgumentError("--out: only with --dataset (a run's policies go to RUN_DIR/il)")
+    if args.pooled and (args.per_env or args.env):  # either would be silently ignored
+        raise InvalidArgumentError(
+            "--pooled: not with --per-env or --env (one policy-all is trained on every env)"
+        )
     train_run(
         args.run_dir,
         envs=args.env,
@@ -85,12 +89,23 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _eval(args: argparse.Namespace) -> int:
+    import math
+
+    from sasc.errors import InvalidArgumentError
     from sasc.imitation.evaluate import evaluate_run
 
+    # --seed defaults to None only so that an explicit one can be told apart here.
+    if args.starts == "demonstrations" and args.seed is not None:
+        raise InvalidArgumentError(
+            "--seed: not with --starts demonstrations (it seeds fresh starts only; the "
+            "demonstrations' own reset seeds are used)"
+        )
+    if args.max_time is not None and not (math.isfinite(args.max_time) and args.max_time > 0):
+        raise InvalidArgumentError(f"--max-time: expected finite seconds > 0, got {args.max_time}")
     out = evaluate_run(
         args.run_dir,
         episodes=args.episodes,
-        seed=args.seed,
+        seed=0 if args.seed is None else args.seed,
         envs=args.env,
         progress=not args.quiet,
         max_time_s=args.max_time,
@@ -115,7 +130,9 @@ def add_train_options(
     p.add_argument(f"{o}head", choices=("factored", "joint"), help="output head (factored)")
 
 
-def add_study_il_options(run: argparse.ArgumentParser, episodes: int = 10) -> None:
+def add_study_il_options(
+    run: argparse.ArgumentParser, episodes: int = 10, sweep: bool = False
+) -> None:
     """``sasc study run|sweep --with-il [--il-epochs N] [--il-episodes N] ...``."""
     g = run.add_argument_group(
         "imitation learning (--with-il)",
@@ -129,8 +146,41 @@ def add_study_il_options(run: argparse.ArgumentParser, episodes: int = 10) -> No
         default=episodes,
         help=f"evaluation episodes per env ({episodes})",
     )
-    g.add_argument("--il-seed", type=int, default=0, help="training and evaluation seed (0)")
+    seed_help = (
+        "training seed (0); each seed's evaluation starts come from its population seed"
+        if sweep
+        else "training and evaluation seed (0)"
+    )
+    g.add_argument("--il-seed", type=int, default=0, help=seed_help)
     add_train_options(g, prefix="il-")
+    # What each --il-* flag is when not given: check_il_args refuses one given without
+    # --with-il rather than dropping it.
+    run.set_defaults(
+        il_flag_defaults={a.dest: a.default for a in g._group_actions if a.dest != "with_il"}
+    )
+
+
+def check_il_args(args: argparse.Namespace) -> None:
+    """Refuse ``--il-*`` flags without ``--with-il``, and bad ones with it, before the
+    study flies (not after it, when training would start).
+
+    Raises:
+        InvalidArgumentError: naming the flags.
+    """
+    from sasc.errors import InvalidArgumentError
+
+    defaults = getattr(args, "il_flag_defaults", None) or {}
+    if not getattr(args, "with_il", False):
+        given = ["--" + k.replace("_", "-") for k, d in defaults.items() if getattr(args, k) != d]
+        if given:
+            raise InvalidArgumentError(f"{', '.join(given)}: only with --with-il")
+        return
+    if args.il_episodes < 1:
+        raise InvalidArgumentError(f"--il-episodes: expected >= 1, got {args.il_episodes}")
+    try:
+        train_config(args, prefix="il_")
+    except InvalidArgumentError as e:
+        raise InvalidArgumentError(f"--il-* options: {e}") from e
 
 
 def run_il_step(
@@ -212,7 +262,9 @@ def register(subparsers) -> None:
     ev.add_argument("run_dir", type=Path, help="study run directory with trained policies")
     ev.add_argument("--episodes", type=int, default=10, help="episodes per env and policy")
     ev.add_argument("--env", nargs="+", choices=ENVS, help="evaluate these environments only")
-    ev.add_argument("--seed", type=int, default=0, help="seed of the fresh start states")
+    ev.add_argument(
+        "--seed", type=int, default=None, help="seed of the fresh start states (default 0)"
+    )
     _add_choice(
         ev,
         "--starts",
@@ -235,6 +287,7 @@ __all__ = [
     "TRAIN_OPTIONS",
     "add_study_il_options",
     "add_train_options",
+    "check_il_args",
     "policy_stem",
     "register",
     "run_il_step",

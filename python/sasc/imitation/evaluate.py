@@ -266,6 +266,24 @@ def _run_options(run_dir: Path) -> dict[str, Any]:
 BACKENDS = ("core", "gym")
 
 
+def time_limit(max_time_s: float | None, options: dict[str, Any] | None = None) -> float:
+    """The episode time limit (s): ``max_time_s``, else the run's, else the study default.
+
+    Raises:
+        InvalidArgumentError: the limit is not finite and > 0.
+    """
+    from sasc.operators.trial import DEFAULT_MAX_TIME_S
+
+    # `is None`, not `or`: an explicit 0 is a bad limit to refuse, not "unset".
+    if max_time_s is None:
+        max_time_s = (options or {}).get("max_time_s")
+    limit = DEFAULT_MAX_TIME_S if max_time_s is None else max_time_s
+    number = isinstance(limit, (int, float, np.integer, np.floating))
+    if isinstance(limit, bool) or not (number and math.isfinite(limit) and limit > 0):
+        raise InvalidArgumentError(f"max_time_s: expected finite seconds > 0, got {limit!r}")
+    return float(limit)
+
+
 def rollout(
     env_key: str,
     policy: Any,
@@ -293,7 +311,6 @@ def rollout(
             pi_il-sc), the same flight at a higher per-step cost (docs/imitation.md).
     """
     from sasc.operators.episode import fly, fly_layout
-    from sasc.operators.trial import DEFAULT_MAX_TIME_S
     from sasc.operators.trial_env import (
         env_config,
         make_env,
@@ -305,7 +322,7 @@ def rollout(
     if backend not in BACKENDS:
         raise InvalidArgumentError(f"backend: expected one of {BACKENDS}, got {backend!r}")
     options = options or {}
-    limit = float(max_time_s or options.get("max_time_s") or DEFAULT_MAX_TIME_S)
+    limit = time_limit(max_time_s, options)
     if backend == "core":
         controller = trial_controller(env_key, shared_options(options)) if shared else None
         outcome, traj = fly_layout(
@@ -414,7 +431,8 @@ def evaluate_run(
             ``sasc il train``).
         episodes: episodes per env and policy (both policies fly the same starts).
         seed: seeds the fresh start states.
-        envs: restrict to these env keys.
+        envs: restrict to these env keys (each must have demonstrations and a
+            policy; without ``envs``, an env lacking either is skipped).
         progress: print one line per env and policy.
         figures: write the figures.
         max_time_s: episode time limit (default: the run's, else the study default).
@@ -439,15 +457,29 @@ def evaluate_run(
         raise InvalidArgumentError(f"starts: expected one of {START_SOURCES}, got {starts!r}")
     run_dir = Path(run_dir)
     options = _run_options(run_dir)
+    time_limit(max_time_s, options)  # refused here, before any env is flown
     run_seeds = {int(r["seed"]) for r in load_trials(run_dir) if r.get("seed") is not None}
+    # Every env is resolved before the first flight, so a refusal costs no rollouts.
+    todo: list[tuple[str, Path, Demonstrations]] = []
+    for env_key in envs or list(ENV_IDS):
+        if env_key not in ENV_IDS:
+            raise InvalidArgumentError(f"envs: expected keys of {list(ENV_IDS)}, got {env_key!r}")
+        stem = find_policy(run_dir, env_key, pooled)
+        demos = load_demonstrations(run_dir, env=env_key)
+        if stem is not None and len(demos.trajectories) > 0:
+            todo.append((env_key, stem, demos))
+        elif envs:  # asked for by name: skipping it would go unnoticed
+            want = "il/policy-all" if pooled else f"il/policy-{env_key} or il/policy-all"
+            missing = (
+                f"no trained policy ({want}; run `sasc il train` first)"
+                if stem is None
+                else "no successful demonstrations"
+            )
+            raise InvalidArgumentError(f"envs: {env_key!r} has {missing} in {run_dir}")
     per_env: dict[str, Any] = {}
     all_eps: dict[str, list[Episode]] = {}
     policies: dict[str, Any] = {}
-    for env_key in envs or list(ENV_IDS):
-        stem = find_policy(run_dir, env_key, pooled)
-        demos = load_demonstrations(run_dir, env=env_key)
-        if stem is None or len(demos.trajectories) == 0:
-            continue
+    for env_key, stem, demos in todo:
         policy = load_mlp(stem.with_suffix(".mlp.json"))
         seeds = start_seeds(demos, episodes, seed, starts, exclude=run_seeds)
         policies[env_key] = _policy_info(stem, len(demos.trajectories))
@@ -587,4 +619,5 @@ __all__ = [
     "BACKENDS",
     "START_SOURCES",
     "summarise",
+    "time_limit",
 ]

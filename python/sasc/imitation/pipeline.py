@@ -132,7 +132,7 @@ def train_run(
 
     Args:
         run_dir: the study run directory.
-        envs: environments to train (default: the run's). Ignored with ``pooled``.
+        envs: environments to train (default: the run's); not with ``pooled``.
         pooled: one policy on all the environments' demonstrations
             (``il/policy-all``) instead of one per environment.
         config: training hyper-parameters (default :class:`TrainConfig`).
@@ -147,12 +147,17 @@ def train_run(
         that environment is removed (evaluation must not use a stale policy).
 
     Raises:
-        InvalidArgumentError: no environment had any demonstration to train on.
+        InvalidArgumentError: no environment had any demonstration to train on, or
+            ``envs`` with ``pooled``.
     """
     from sasc.errors import InvalidArgumentError
     from sasc.imitation.dataset import load_demonstrations
     from sasc.imitation.train import TrainConfig
 
+    if pooled and envs:  # the pooled policy learns every env: envs would be ignored
+        raise InvalidArgumentError(
+            f"envs: not with pooled (policy-all is trained on every env), got {list(envs)}"
+        )
     run_dir = Path(run_dir)
     config = config or TrainConfig()
     log = log or (lambda _msg: None)
@@ -252,7 +257,10 @@ def run_il(
     from sasc.imitation.evaluate import evaluate_run
 
     train_run(run_dir, config=config, pooled=pooled, progress=progress, log=log)
-    return evaluate_run(run_dir, episodes=episodes, seed=seed, progress=progress and bool(log))
+    # pooled: evaluate the policy-all just trained, never a per-env policy left from before.
+    return evaluate_run(
+        run_dir, episodes=episodes, seed=seed, progress=progress and bool(log), pooled=pooled
+    )
 
 
 __all__ = ["ENVS", "TrainedPolicy", "policy_stem", "run_il", "train_dataset", "train_run"]

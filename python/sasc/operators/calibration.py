@@ -522,17 +522,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run (or resume) the calibration, or ``--check`` the defaults; writes DIR/result.json."""
     import argparse
 
+    from sasc.errors import SascError  # noqa: PLC0415
     from sasc.study.executors import make_executor  # noqa: PLC0415
     from sasc.study.storage import atomic_write_bytes  # noqa: PLC0415
 
     ap = argparse.ArgumentParser(prog="python -m sasc.operators.calibration")
     ap.add_argument("--out", required=True, help="directory: cache/ of draws, result.json")
-    ap.add_argument("--draws", type=int, default=4, help="population draws (dev seeds 0..)")
+    ap.add_argument(
+        "--draws",
+        type=int,
+        default=4,
+        help=f"population draws: dev seeds 0.. (1 to {len(DEVELOPMENT_SEEDS)})",
+    )
     ap.add_argument("--seeds", type=int, nargs="+", help="development seeds (overrides --draws)")
     ap.add_argument("--participants", type=int, default=10, help="per draw (paper group A: 10)")
     ap.add_argument("--trials", type=int, default=10, help="trials per env per participant")
-    ap.add_argument("--max-evals", type=int, default=40)
-    ap.add_argument("--check", action="store_true", help="evaluate the base config only")
+    # None, not 40, so that --check can tell an explicit --max-evals (which it would ignore).
+    ap.add_argument("--max-evals", type=int, default=None, help="fit evaluations (default: 40)")
+    ap.add_argument(
+        "--check",
+        action="store_true",
+        help="evaluate the base config only (no --knobs/--max-evals)",
+    )
     ap.add_argument(
         "--knobs",
         nargs="+",
@@ -558,28 +569,51 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--address", default=None, help="Ray cluster address")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
-    if a.env_config is not None:
-        try:
+    # Every argument is checked here, before an executor starts or a draw is flown, and
+    # a bad one is a usage error naming it rather than a traceback from deep inside.
+    try:
+        if a.check and (a.knobs is not None or a.max_evals is not None):
+            raise InvalidArgumentError(
+                "--check evaluates the base config only; --knobs and --max-evals are for a fit"
+            )
+        max_evals = 40 if a.max_evals is None else a.max_evals
+        if max_evals < 1:
+            raise InvalidArgumentError(f"--max-evals must be >= 1, got {max_evals}")
+        if a.seeds:
+            seeds = [require_development(s, "--seeds") for s in a.seeds]
+        elif 1 <= a.draws <= len(DEVELOPMENT_SEEDS):
+            seeds = list(DEVELOPMENT_SEEDS[: a.draws])
+        else:  # a slice would silently clip it (20 -> 10 draws, -2 -> 8)
+            raise InvalidArgumentError(
+                f"--draws must be between 1 and {len(DEVELOPMENT_SEEDS)} (the development "
+                f"seeds), got {a.draws}; use --seeds to name seeds"
+            )
+        for name, value in (("--participants", a.participants), ("--trials", a.trials)):
+            if value < 1:
+                raise InvalidArgumentError(f"{name} must be >= 1, got {value}")
+        if a.workers is not None and a.workers < 1:
+            raise InvalidArgumentError(f"--workers must be >= 1, got {a.workers}")
+        if a.env_config is not None:
             a.env_config = env_config_arg(a.env_config)
-        except InvalidArgumentError as e:
-            ap.error(str(e))
-    seeds = a.seeds if a.seeds else list(DEVELOPMENT_SEEDS[: a.draws])
-    knobs = knobs_arg(a.knobs)
-    base = PopulationConfig() if a.population is None else population_arg(a.population)
-    out = Path(a.out)
-    with make_executor(a.executor, a.workers, a.address) as ex:
-        ev = Evaluator(
-            out / "cache", seeds, a.participants, a.trials, executor=ex, env_config=a.env_config
-        )
+        knobs = knobs_arg(a.knobs)
+        base = PopulationConfig() if a.population is None else population_arg(a.population)
+        out = Path(a.out)
+        ev = Evaluator(out / "cache", seeds, a.participants, a.trials, env_config=a.env_config)
+        executor = make_executor(a.executor, a.workers, a.address)  # last: it may start workers
+    except (ValueError, SascError) as e:
+        ap.error(str(e))
+    with executor as ex:
+        ev.executor = ex
         if a.check:
             exp = ev.expected(base)
             result: dict[str, Any] = {"config": base.to_dict(), "expected": exp}
             result["objective"] = objective(exp)
         else:
-            result = calibrate(ev, base, knobs, a.max_evals, progress=not a.no_progress)
+            result = calibrate(ev, base, knobs, max_evals, progress=not a.no_progress)
     result["settings"] = {"seeds": seeds, "participants": a.participants, "trials": a.trials}
     result["settings"]["env_config"] = a.env_config
-    result["settings"]["knobs"] = [k.field for k in knobs]
+    if not a.check:  # a check fits no knobs
+        result["settings"]["knobs"] = [k.field for k in knobs]
     result["residuals"] = residuals(result["expected"])
     name = "check.json" if a.check else "result.json"
     atomic_write_bytes(out / name, json.dumps(result, indent=1).encode())

@@ -23,9 +23,10 @@ from typing import Any
 import numpy as np
 
 from sasc.envs import ENV_IDS
-from sasc.errors import InvalidArgumentError
+from sasc.errors import InvalidArgumentError, SascError
 from sasc.operators.calibration import fly_block
 from sasc.operators.population import PopulationConfig, make_population, population_arg
+from sasc.seeds import require_development
 
 #: Seconds from the start counted as the start phase.
 EARLY_S = 3.0
@@ -132,7 +133,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     ap.add_argument("--population", default=None, help="as for the calibration")
     a = ap.parse_args(argv)
-    cfg = None if a.population is None else population_arg(a.population)
+    # Checked before the first row flies (path_budget() would refuse a bad --without
+    # only when its own row comes, after the "all flaws" row has been flown).
+    try:
+        unknown = sorted(set(a.without) - set(FLAWS))
+        if unknown:
+            raise InvalidArgumentError(
+                f"--without: unknown flaws {unknown}; expected among {list(FLAWS)}"
+            )
+        if a.participants < 1:
+            raise InvalidArgumentError(f"--participants must be >= 1, got {a.participants}")
+        for s in a.seeds:
+            require_development(s, "--seeds")
+        cfg = None if a.population is None else population_arg(a.population)
+    except (ValueError, SascError) as e:
+        ap.error(str(e))
     runs: list[tuple[str, tuple[str, ...]]] = [("all flaws", ())]
     runs += [(f"without {w}", (w,)) for w in a.without]
     if len(a.without) > 1:

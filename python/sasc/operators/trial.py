@@ -15,6 +15,7 @@ The parts live in their own modules and are re-exported here: the episode loops
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -22,12 +23,15 @@ import numpy as np
 
 from sasc.analysis.metrics import trial_metrics
 from sasc.envs import ENV_IDS
+from sasc.errors import InvalidArgumentError
 from sasc.operators.base import CoreOperator
 from sasc.operators.episode import MODE_CODES, core_seed, fly, fly_layout, max_steps
 from sasc.operators.population import participant_params
 from sasc.operators.simulated import SimulatedOperator
 from sasc.operators.trial_env import (
+    WORLD_OPTIONS,
     check_keys,
+    check_world,
     env_config,
     make_env,
     shared_options,
@@ -38,6 +42,45 @@ from sasc.study.protocol import PARADIGMS
 
 #: Default trial time limit (s) when neither the spec nor the config sets one.
 DEFAULT_MAX_TIME_S = 60.0
+#: The options :func:`run_trial` reads (``--option KEY=VALUE``): who flies
+#: (``participants``, ``population``, ``population_seed``), for how long
+#: (``max_time_s``), and the world and partner (``WORLD_OPTIONS``).
+TRIAL_OPTIONS = ("participants", "population", "population_seed", "max_time_s", *WORLD_OPTIONS)
+
+
+def check_trial_options(options: Mapping[str, Any] | None, build: bool = False) -> None:
+    """Refuse a study option :func:`run_trial` would not read or could not use.
+
+    Args:
+        options: A study config's ``options``.
+        build: Also draw participant 0 and build the world and the partner once (~1 s),
+            so that a bad trait, physics field or controller option is named before the
+            study starts, not at its first shared trial (``sasc study run`` does).
+
+    Raises:
+        InvalidArgumentError: naming the option.
+    """
+    if options is None:
+        return
+    if not isinstance(options, Mapping):
+        raise InvalidArgumentError(f"options: expected a JSON object, got {options!r}")
+    unknown = sorted(set(options) - set(TRIAL_OPTIONS))
+    if unknown:
+        raise InvalidArgumentError(
+            f"options: {unknown} not read by the trial function "
+            f"(sasc.operators.trial:run_trial); it takes {list(TRIAL_OPTIONS)}"
+        )
+    limit = options.get("max_time_s")
+    if limit is not None and not (
+        isinstance(limit, (int, float))
+        and not isinstance(limit, bool)
+        and math.isfinite(limit)
+        and limit > 0
+    ):
+        raise InvalidArgumentError(f"max_time_s: expected seconds > 0, got {limit!r}")
+    check_world(options, build)
+    if build:
+        participant_params(0, options)
 
 
 def trial_options(config: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -75,6 +118,7 @@ def run_trial(
             return spec.get(name, default)
         return getattr(spec, name, default)
 
+    check_trial_options((config or {}).get("options"))
     config = trial_options(config)
     participant = int(get("participant", 0))
     env_key, paradigm = str(get("env")), str(get("paradigm"))
@@ -99,6 +143,8 @@ def run_trial(
 __all__ = [
     "CoreOperator",
     "DEFAULT_MAX_TIME_S",
+    "TRIAL_OPTIONS",
+    "check_trial_options",
     "ENV_IDS",
     "MODE_CODES",
     "PARADIGMS",

@@ -29,6 +29,8 @@ def check_keys(env_key: str, paradigm: str) -> None:
 #: sessions and pi_il evaluation all read them through :func:`env_config`,
 #: :func:`shared_options` and :func:`make_env`, so every operator flies the same world.
 WORLD_OPTIONS = ("env_kwargs", "shared_kwargs", "preset")
+# The keys of ``env_kwargs`` (render_mode: set by the windows themselves).
+_ENV_KWARGS = ("config", "render_mode")
 
 
 def env_config(config: Mapping[str, Any] | None) -> dict[str, Any] | None:
@@ -53,6 +55,14 @@ def env_config(config: Mapping[str, Any] | None) -> dict[str, Any] | None:
             "env_kwargs: 'layout' is not a study option (each trial's env key chooses its "
             "layout preset)"
         )
+    # Only what the Rust core of a simulated trial honours too, so that a key never
+    # changes the world of one kind of operator and not another's.
+    unread = sorted(set(kwargs) - set(_ENV_KWARGS))
+    if unread:
+        raise InvalidArgumentError(
+            f"env_kwargs: {unread} not study options; it takes {list(_ENV_KWARGS)} ('config': "
+            "the physics/reward config of sasc.envs.LanderEnv)"
+        )
     cfg = kwargs.get("config")
     if cfg is None:
         return None
@@ -68,10 +78,45 @@ def shared_options(config: Mapping[str, Any] | None) -> dict[str, Any]:
     """``SafetyController`` options of a study config: its ``shared_kwargs`` over its
     ``preset`` (``--option preset=paper``), if any."""
     config = config or {}
-    opts = dict(config.get("shared_kwargs") or {})
-    if config.get("preset") is not None:
-        opts.setdefault("preset", config["preset"])
+    given = config.get("shared_kwargs") or {}
+    if not isinstance(given, Mapping):
+        raise InvalidArgumentError(
+            f"shared_kwargs: expected a JSON object of SafetyController options, got {given!r}"
+        )
+    opts = dict(given)
+    preset = config.get("preset")
+    if preset is not None:
+        if not isinstance(preset, str):
+            raise InvalidArgumentError(f"preset: expected a preset name, got {preset!r}")
+        if opts.get("preset", preset) != preset:
+            raise InvalidArgumentError(
+                f"preset {preset!r} and shared_kwargs' preset {opts['preset']!r} differ"
+            )
+        opts["preset"] = preset
     return opts
+
+
+def check_world(config: Mapping[str, Any] | None, build: bool = False) -> None:
+    """Refuse bad world options (:data:`WORLD_OPTIONS`) of a study config, by name.
+
+    Args:
+        config: A study config's options.
+        build: Also build the world and the partner once (~1 s, cached), so that a bad
+            physics field or controller option is named before the first trial rather
+            than at the first shared one.
+    """
+    world, partner = env_config(config), shared_options(config)
+    if not build:
+        return
+    env_key = next(iter(ENV_IDS))
+    try:
+        trial_core(env_key, world)
+    except InvalidArgumentError as e:
+        raise InvalidArgumentError(f"env_kwargs['config']: {e}") from e
+    try:
+        trial_controller(env_key, partner)
+    except InvalidArgumentError as e:
+        raise InvalidArgumentError(f"shared_kwargs / preset: {e}") from e
 
 
 def make_env(env_key: str, paradigm: str, config: Mapping[str, Any] | None = None) -> gym.Env:
@@ -148,6 +193,7 @@ def trial_controller(env_key: str, shared_kwargs: Mapping[str, Any] | None = Non
 __all__ = [
     "WORLD_OPTIONS",
     "check_keys",
+    "check_world",
     "env_config",
     "make_env",
     "shared_options",

@@ -199,6 +199,28 @@ class RayExecutor(Executor):
         self._refs.clear()
 
 
+def check_executor(
+    name: str = "local", workers: int | None = None, address: str | None = None
+) -> None:
+    """Raise :class:`InvalidArgumentError` unless :func:`make_executor` takes these.
+
+    Lets a command refuse bad executor options before it does any work (a resumed
+    run with nothing left to fly never builds its executor).
+    """
+    if name not in EXECUTORS:
+        raise InvalidArgumentError(f"executor must be one of {EXECUTORS}, got {name!r}")
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise InvalidArgumentError(f"workers must be an int >= 1, got {workers!r}")
+    # Only Ray connects anywhere: an address with another executor ran locally unread.
+    if address is not None and name != "ray":
+        raise InvalidArgumentError(
+            f"address (--address {address!r}) is a Ray cluster address: it needs "
+            f'executor "ray" (--executor ray), got executor {name!r}'
+        )
+
+
 def make_executor(
     name: str = "local", workers: int | None = None, address: str | None = None
 ) -> Executor:
@@ -208,17 +230,15 @@ def make_executor(
         name: ``"local"`` (worker processes; ``workers == 1`` runs in this process),
             ``"serial"`` (this process) or ``"ray"``.
         workers: worker processes for ``"local"`` (default: number of cores).
-        address: Ray cluster address for ``"ray"``.
+        address: Ray cluster address for ``"ray"`` (refused with the others).
 
     Returns:
         The executor (use it as a context manager).
+
+    Raises:
+        InvalidArgumentError: see :func:`check_executor`.
     """
-    if name not in EXECUTORS:
-        raise InvalidArgumentError(f"executor must be one of {EXECUTORS}, got {name!r}")
-    if workers is not None and (
-        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
-    ):
-        raise InvalidArgumentError(f"workers must be an int >= 1, got {workers!r}")
+    check_executor(name, workers, address)
     if name == "serial" or (name == "local" and workers == 1):
         return SerialExecutor()
     if name == "local":
@@ -234,6 +254,7 @@ __all__ = [
     "RayExecutor",
     "SerialExecutor",
     "TaskError",
+    "check_executor",
     "default_workers",
     "make_executor",
 ]
