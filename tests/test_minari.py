@@ -160,3 +160,21 @@ def test_il_train_refuses_bad_dataset_arguments(run_dir, open_run, datasets, tmp
     to_minari(run_dir, "sasc/passage-failures-v0")
     assert main(["il", "train", "--dataset", "sasc/passage-failures-v0", *out, "--quiet"]) == 2
     assert "no successful episode" in capsys.readouterr().err
+
+
+def test_a_dataset_records_the_world_its_run_was_flown_in(datasets, tmp_path):
+    # A run flown with --option env_kwargs='{"config": ...}' gives a dataset whose env
+    # spec carries that config, so recover_environment() rebuilds the run's world.
+    still = {"physics": {"initial_random": 0.0, "dispersion": False}}
+    d = tmp_path / "still"
+    options = {"max_time_s": 2, "env_kwargs": {"config": still}}
+    run_study(d, study_config(2, 1, ("open",), seed=3, options=options), executor="serial")
+    ds = to_minari(d, "sasc/open-still-v0", paradigm="user")
+    assert ds.spec.env_spec.kwargs["config"] == still
+    env = minari.load_dataset("sasc/open-still-v0").recover_environment()
+    try:
+        env.reset(seed=1)
+        obs, *_ = env.step(np.array([0.5, 0.0], dtype=np.float32))
+        assert abs(obs[3]) < 1e-6  # no push, no dispersion: no sideways speed
+    finally:
+        env.close()

@@ -127,6 +127,23 @@ def episode_buffers(
         )
 
 
+def run_env_spec(run_dir: str | os.PathLike, env: str) -> Any:
+    """The Gymnasium spec of the world a run's trials of ``env`` were flown in: the
+    registered id, with the run's ``env_kwargs`` config (``--option env_kwargs=...``) in
+    its kwargs, so that ``dataset.recover_environment()`` rebuilds that world and not
+    the default one."""
+    import dataclasses
+
+    import gymnasium as gym
+
+    from sasc.operators.trial import trial_options
+    from sasc.operators.trial_env import env_config
+
+    spec = gym.spec(ENV_IDS[env])
+    cfg = env_config(trial_options(storage.load_config(run_dir)))
+    return spec if cfg is None else dataclasses.replace(spec, kwargs={**spec.kwargs, "config": cfg})
+
+
 def to_minari(
     run_dir: str | os.PathLike,
     dataset_id: str,
@@ -171,7 +188,7 @@ def to_minari(
     return minari.create_dataset_from_buffers(
         dataset_id=dataset_id,
         buffer=buffers,
-        env=ENV_IDS[env],
+        env=run_env_spec(run_dir, env),
         algorithm_name=f"sasc study ({paradigm or 'all paradigms'})",
         author=author,
         description=description
