@@ -252,3 +252,12 @@ def test_a_human_study_flies_the_world_options_a_simulated_study_takes(tmp_path,
     assert stored["options"]["preset"] == "paper"
     assert {p for p, _ in seen} == {"user", "shared"}
     assert all(w["preset"] == "paper" and w["env_kwargs"]["render_mode"] for _, w in seen)
+
+
+def test_sasc_fly_refuses_flags_it_would_not_use_before_a_window_opens(capsys):
+    from sasc.cli import main
+
+    assert main(["fly", "--calibrate", "--env", "passage", "--shared"]) == 2
+    assert "--env, --shared not with it" in capsys.readouterr().err
+    assert main(["fly", "--max-time", "0"]) == 2
+    assert "--max-time: expected seconds > 0" in capsys.readouterr().err

@@ -20,10 +20,38 @@ _DESCRIPTION = (
 )
 
 
+# The flight flags of ``sasc fly`` and their values when not given: --calibrate flies
+# nothing, so it refuses them rather than drop them.
+_FLIGHT_FLAGS = {
+    "env": "open",
+    "shared": False,
+    "seed": 0,
+    "max_time": 60.0,
+    "no_mode_indicator": False,
+    "device": "keyboard",
+    "dominant": "right",
+}
+
+
 def _fly(args: argparse.Namespace) -> int:
+    import math
+
+    from sasc.errors import InvalidArgumentError
     from sasc.human.cli import calibrate, fly_once
 
-    return calibrate(args) if args.calibrate else fly_once(args)
+    if args.calibrate:
+        given = [
+            f"--{k.replace('_', '-')}" for k, v in _FLIGHT_FLAGS.items() if getattr(args, k) != v
+        ]
+        if given:
+            raise InvalidArgumentError(
+                f"--calibrate measures the pad and flies nothing: {', '.join(given)} "
+                "not with it (only --gamepad-config)"
+            )
+        return calibrate(args)
+    if not (math.isfinite(args.max_time) and args.max_time > 0):  # before the window opens
+        raise InvalidArgumentError(f"--max-time: expected seconds > 0, got {args.max_time}")
+    return fly_once(args)
 
 
 def register(subparsers) -> None:
@@ -37,11 +65,13 @@ def register(subparsers) -> None:
         epilog=controls_epilog(),
         formatter_class=KeepLinesFormatter,
     )
-    p.add_argument("--env", choices=ENVS, default="open")
+    p.add_argument("--env", choices=ENVS, default=_FLIGHT_FLAGS["env"])
     p.add_argument("--shared", action="store_true", help="fly under safety-aware shared control")
     add_device_options(p)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--max-time", type=float, default=60.0, help="time limit (s)")
+    p.add_argument("--seed", type=int, default=_FLIGHT_FLAGS["seed"])
+    p.add_argument(
+        "--max-time", type=float, default=_FLIGHT_FLAGS["max_time"], help="time limit (s)"
+    )
     p.add_argument("--no-mode-indicator", action="store_true", help="hide the partner's mode")
     p.add_argument(
         "--calibrate",
