@@ -115,6 +115,15 @@ def test_population_option_draws_the_population_operator_from_a_given_config(tmp
     t_given = [e["time"] for e in safety.run_cell(given[0])["episodes"]]
     assert t_given != t_default and min(t_given) > 8.0, (t_given, t_default)  # past the hold
     assert a["cells"][0]["key"] == b["cells"][0]["key"]
+    # Only the population operator's cells carry it (likewise --il-policy for pi_il), so
+    # a rerun with another config or policy re-flies only the cells that read it.
+    mixed = safety.matrix(
+        ["open"], ["pilot", "population", "pi_il"], ["sasc"], 1, 0, il_policy="p.pt",
+        population=slow,
+    )  # fmt: skip
+    assert {(c.operator, c.population is None, c.il_policy) for c in mixed} == {
+        ("pilot", True, None), ("population", False, None), ("pi_il", True, "p.pt"),
+    }  # fmt: skip
     with pytest.raises(InvalidArgumentError, match="PopulationConfig"):
         safety.matrix(["open"], ["population"], ["sasc"], 1, 0, population={"x": 1})
     argv = ["bench", "safety", "--out", str(tmp_path / "cli"), "--worlds", "open",

@@ -206,7 +206,11 @@ def matrix(
             for col in columns(configs):
                 if col == ALONE and op in SHARED_ONLY:
                     continue
-                cells.append(Cell(w, op, col, episodes, seed, il_policy, layout_seed, pop))
+                # An option only in the cells of the operator that reads it, so a rerun
+                # with another --il-policy or --population re-flies only those cells.
+                policy = il_policy if op == "pi_il" else None
+                mine = pop if op == "population" else None
+                cells.append(Cell(w, op, col, episodes, seed, policy, layout_seed, mine))
     return cells
 
 
@@ -320,7 +324,7 @@ def run_bench(
         "seed": cells[0].seed if cells else None,
         "episodes": cells[0].episodes if cells else None,
         "layout_seed": cells[0].layout_seed if cells else None,
-        "population": json.loads(cells[0].population) if cells and cells[0].population else None,
+        "population": next((json.loads(c.population) for c in cells if c.population), None),
         "n_cells": len(cells),
     }
     _atomic_json(out / "results.json", data)
