@@ -42,7 +42,8 @@ def env_config(config: Mapping[str, Any] | None) -> dict[str, Any] | None:
 
     Raises:
         InvalidArgumentError: ``env_kwargs`` or its ``config`` is not a JSON object, or
-            ``env_kwargs`` names a ``layout`` (the trial's env key chooses the layout).
+            ``env_kwargs`` names a ``layout`` (the trial's env key chooses the layout) or
+            any key but ``config`` and ``render_mode``.
     """
     kwargs = (config or {}).get("env_kwargs") or {}
     if not isinstance(kwargs, Mapping):
