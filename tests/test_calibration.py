@@ -225,3 +225,25 @@ def test_a_calibration_for_another_world_flies_it_and_keeps_its_draws_apart(tmp_
         with pytest.raises(SystemExit):
             main([*argv, "--env-config", bad])
         assert message in capsys.readouterr().err
+
+
+def test_a_calibration_for_a_shorter_crossing_lays_its_fields_over_every_preset(tmp_path, capsys):
+    # --layout '{"finish_x": 32}': every env's line 2 m nearer; draws cached apart.
+    from sasc.operators.trial_env import trial_core
+
+    shorter = {"finish_x": 32.0}
+    assert fly_draw(None, seed=5, **TINY, layout=shorter) != fly_draw(None, seed=5, **TINY)
+    for key in TARGETS:
+        assert json.loads(trial_core(key, None, shorter).layout_json)["finish_x"] == 32.0
+    cfg = PopulationConfig().to_dict()
+    plain = Evaluator(tmp_path, [1], 2, 1, 30.0)
+    assert Evaluator(tmp_path, [1], 2, 1, 30.0, layout=shorter)._path(cfg, 1) != plain._path(cfg, 1)
+    argv = ["--out", str(tmp_path / "c"), "--check", "--seeds", "4", "--participants", "2"]
+    argv += ["--trials", "1", "--workers", "1"]
+    assert main([*argv, "--layout", json.dumps(shorter)]) == 0
+    assert json.loads((tmp_path / "c" / "check.json").read_text())["settings"]["layout"] == shorter
+    for bad, message in [('{"finish_x": 99}', "--layout (over the open preset)"),
+                         ('{"finish_x": 1}', "finish"), ("[2]", "expected a JSON object")]:  # fmt: skip
+        with pytest.raises(SystemExit):
+            main([*argv, "--layout", bad])
+        assert message in capsys.readouterr().err

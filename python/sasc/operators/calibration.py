@@ -37,7 +37,7 @@ import numpy as np
 from sasc.analysis.paper import paper_table1, paper_table2
 from sasc.analysis.tables import TABLE1_METRICS
 from sasc.envs import ENV_IDS
-from sasc.errors import InvalidArgumentError
+from sasc.errors import InvalidArgumentError, LayoutError
 from sasc.operators.episode import fly_layout
 from sasc.operators.population import PopulationConfig, make_population, population_arg
 from sasc.operators.simulated import OperatorParams, SimulatedOperator
@@ -148,6 +148,7 @@ def fly_block(
     trials_per_env: int = 10,
     max_time_s: float = 60.0,
     env_config: Mapping[str, Any] | None = None,
+    layout: Mapping[str, Any] | None = None,
 ) -> Iterator[tuple[OperatorParams, str, str | None, dict[str, np.ndarray]]]:
     """Group A's user-only block, flown by ``params``: every flight as it lands.
 
@@ -162,6 +163,8 @@ def fly_block(
         max_time_s: Trial time limit (s).
         env_config: The world's physics/reward config (``trial_env.env_config``; None:
             the defaults), to calibrate for a lander other than Gymnasium's.
+        layout: Layout fields laid over every preset's (``trial_env.trial_core``), to
+            calibrate for other worlds (e.g. ``{"finish_x": 32}``, a shorter crossing).
 
     Yields:
         ``(participant, env key, outcome, trajectory)`` of each trial, in flying order.
@@ -172,7 +175,7 @@ def fly_block(
     for p in params:
         op = SimulatedOperator(p)
         for e_i, key in enumerate(_ORDERS[p.participant % len(_ORDERS)]):
-            core = trial_core(key, env_config)
+            core = trial_core(key, env_config, layout)
             for t in range(trials_per_env):
                 ep_seed = seed * 100_000 + p.participant * 1000 + e_i * 100 + t
                 outcome, traj = fly_layout(core, op, ep_seed, max_time_s)
@@ -186,6 +189,7 @@ def fly_draw(
     trials_per_env: int = 10,
     max_time_s: float = 60.0,
     env_config: Mapping[str, Any] | None = None,
+    layout: Mapping[str, Any] | None = None,
 ) -> list[dict[str, dict[str, Any]]]:
     """Group A's user-only block (:func:`fly_block`), flown by one population draw.
 
@@ -196,6 +200,7 @@ def fly_draw(
         trials_per_env: Trials per env per participant (paper: 10).
         max_time_s: Trial time limit (s).
         env_config: The world's physics/reward config (as :func:`fly_block`).
+        layout: Layout fields over every preset's (as :func:`fly_block`).
 
     Returns:
         One dict per participant: env key -> ``{"wins": successes, "table1": [[path
@@ -206,7 +211,8 @@ def fly_draw(
     # make_population checks n; fly_block checks the seed and trials_per_env.
     params = make_population(n, seed, config)
     out = [{k: {"wins": 0, "table1": []} for k in ENV_IDS} for _ in params]
-    for p, key, outcome, traj in fly_block(params, seed, trials_per_env, max_time_s, env_config):
+    flights = fly_block(params, seed, trials_per_env, max_time_s, env_config, layout)
+    for p, key, outcome, traj in flights:
         if outcome == "success":
             m = trial_metrics(traj, outcome, clearance=traj["clearance"])
             cell: dict[str, Any] = out[p.participant][key]
@@ -318,9 +324,16 @@ def objective(expected: dict) -> float:
 
 
 def _draw_task(
-    cfg: dict, seed: int, n: int, trials: int, max_time_s: float, env_config: dict | None
+    cfg: dict,
+    seed: int,
+    n: int,
+    trials: int,
+    max_time_s: float,
+    env_config: dict | None,
+    layout: dict | None,
 ) -> list:
-    return fly_draw(PopulationConfig.from_dict(cfg), n, seed, trials, max_time_s, env_config)
+    config = PopulationConfig.from_dict(cfg)
+    return fly_draw(config, n, seed, trials, max_time_s, env_config, layout)
 
 
 class Evaluator:
@@ -335,6 +348,8 @@ class Evaluator:
         executor: An open :class:`sasc.study.executors.Executor` (None: in-process).
         env_config: The world's physics/reward config (as :func:`fly_block`; part of
             every cache key, so draws of two worlds never mix).
+        layout: Layout fields over every preset's (as :func:`fly_block`; in the cache
+            keys too).
     """
 
     def __init__(
@@ -346,6 +361,7 @@ class Evaluator:
         max_time_s: float = 60.0,
         executor: Any = None,
         env_config: Mapping[str, Any] | None = None,
+        layout: Mapping[str, Any] | None = None,
     ) -> None:
         if not seeds:
             raise InvalidArgumentError("seeds must name at least one development seed")
@@ -357,12 +373,15 @@ class Evaluator:
         self.cache.mkdir(parents=True, exist_ok=True)
         self.executor = executor
         self.env_config = dict(env_config) if env_config else None
+        self.layout = dict(layout) if layout else None
         self.n_flown = 0  # draws flown (not read from the cache) by this evaluator
 
     def _path(self, cfg: dict, seed: int) -> Path:
         parts: list[Any] = [cfg, seed, self.n, self.trials, self.max_time_s]
         if self.env_config:  # the default world keeps the keys of caches made before
             parts.append(self.env_config)
+        if self.layout:
+            parts.append({"layout": self.layout})
         key = json.dumps(parts, sort_keys=True)
         return self.cache / f"{hashlib.sha1(key.encode()).hexdigest()}.json"
 
@@ -379,7 +398,8 @@ class Evaluator:
                 out[s] = json.loads(path.read_text())
             else:
                 todo.append(s)
-        args = [(cfg, s, self.n, self.trials, self.max_time_s, self.env_config) for s in todo]
+        world = (self.env_config, self.layout)
+        args = [(cfg, s, self.n, self.trials, self.max_time_s, *world) for s in todo]
         if self.executor is None:
             results = [(a[1], _draw_task(*a)) for a in args]
         else:
@@ -502,19 +522,36 @@ def format_figures(expected: dict) -> str:
     return "\n".join(rows)
 
 
-def env_config_arg(text: str) -> dict[str, Any]:
-    """``--env-config``: a JSON object, checked by building a core with it (so a bad
-    field is named before any draw is flown)."""
+def _json_object(text: str, flag: str) -> dict[str, Any]:
     try:
         value = json.loads(text)
     except json.JSONDecodeError as e:
-        raise InvalidArgumentError(f"--env-config: not JSON ({e})") from e
+        raise InvalidArgumentError(f"{flag}: not JSON ({e})") from e
     if not isinstance(value, dict):
-        raise InvalidArgumentError(f"--env-config: expected a JSON object, got {value!r}")
+        raise InvalidArgumentError(f"{flag}: expected a JSON object, got {value!r}")
+    return value
+
+
+def env_config_arg(text: str) -> dict[str, Any]:
+    """``--env-config``: a JSON object, checked by building a core with it (so a bad
+    field is named before any draw is flown)."""
+    value = _json_object(text, "--env-config")
     try:
         trial_core(next(iter(ENV_IDS)), value)
     except InvalidArgumentError as e:
         raise InvalidArgumentError(f"--env-config: {e}") from e
+    return value
+
+
+def layout_arg(text: str) -> dict[str, Any]:
+    """``--layout``: layout fields laid over every preset's, checked by building each
+    env's core with them."""
+    value = _json_object(text, "--layout")
+    for key in ENV_IDS:
+        try:
+            trial_core(key, None, value)
+        except (InvalidArgumentError, LayoutError) as e:
+            raise InvalidArgumentError(f"--layout (over the {key} preset): {e}") from e
     return value
 
 
@@ -564,6 +601,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         '(e.g. \'{"physics": {"initial_random": 0}}\': no initial push); default: '
         "the presets' own",
     )
+    ap.add_argument(
+        "--layout",
+        default=None,
+        help="layout fields as JSON laid over every preset's (docs/layouts.md), e.g. "
+        "'{\"finish_x\": 32}' for a 2 m shorter crossing; default: the presets",
+    )
     ap.add_argument("--executor", choices=("local", "ray"), default="local")
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--address", default=None, help="Ray cluster address")
@@ -595,10 +638,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise InvalidArgumentError(f"--workers must be >= 1, got {a.workers}")
         if a.env_config is not None:
             a.env_config = env_config_arg(a.env_config)
+        if a.layout is not None:
+            a.layout = layout_arg(a.layout)
         knobs = knobs_arg(a.knobs)
         base = PopulationConfig() if a.population is None else population_arg(a.population)
         out = Path(a.out)
-        ev = Evaluator(out / "cache", seeds, a.participants, a.trials, env_config=a.env_config)
+        ev = Evaluator(
+            out / "cache", seeds, a.participants, a.trials, env_config=a.env_config, layout=a.layout
+        )
         executor = make_executor(a.executor, a.workers, a.address)  # last: it may start workers
     except (ValueError, SascError) as e:
         ap.error(str(e))
@@ -612,6 +659,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             result = calibrate(ev, base, knobs, max_evals, progress=not a.no_progress)
     result["settings"] = {"seeds": seeds, "participants": a.participants, "trials": a.trials}
     result["settings"]["env_config"] = a.env_config
+    result["settings"]["layout"] = a.layout
     if not a.check:  # a check fits no knobs
         result["settings"]["knobs"] = [k.field for k in knobs]
     result["residuals"] = residuals(result["expected"])
@@ -641,10 +689,11 @@ __all__ = [
     "config_at",
     "draw_figures",
     "expected_figures",
-    "fly_block",
     "env_config_arg",
+    "fly_block",
     "fly_draw",
     "knobs_arg",
+    "layout_arg",
     "main",
     "naive_user_block",
     "objective",

@@ -153,21 +153,31 @@ _CORES: dict[str, Any] = {}
 _CONTROLLERS: dict[tuple[str, str], Any] = {}
 
 
-def trial_core(env_key: str, config: Mapping[str, Any] | None = None) -> Any:
+def trial_core(
+    env_key: str,
+    config: Mapping[str, Any] | None = None,
+    layout: Mapping[str, Any] | None = None,
+) -> Any:
     """The (cached, per process) Rust core of a study env.
 
     Args:
         env_key: "open", "moving" or "passage".
         config: The physics/reward config (:func:`env_config`; None: the defaults).
+        layout: Layout fields laid over the preset's (e.g. ``{"finish_x": 32}``: a
+            shorter crossing); the core validates the result (docs/layouts.md). None:
+            the preset as it is.
     """
     cfg = json.dumps(dict(config), sort_keys=True) if config else None
-    key = env_key if cfg is None else f"{env_key} {cfg}"
+    patch = json.dumps(dict(layout), sort_keys=True) if layout else None
+    key = " ".join(k for k in (env_key, cfg, patch) if k is not None)
     core = _CORES.get(key)
     if core is None:
         from sasc import _sasc
 
-        layout = _sasc.preset_layout(env_key)
-        core = _sasc.LanderCore(layout) if cfg is None else _sasc.LanderCore(layout, cfg)
+        preset = _sasc.preset_layout(env_key)
+        if patch is not None:
+            preset = json.dumps({**json.loads(preset), **json.loads(patch)})
+        core = _sasc.LanderCore(preset) if cfg is None else _sasc.LanderCore(preset, cfg)
         _CORES[key] = core
     return core
 
