@@ -242,8 +242,12 @@ def test_a_calibration_for_a_shorter_crossing_lays_its_fields_over_every_preset(
     argv += ["--trials", "1", "--workers", "1"]
     assert main([*argv, "--layout", json.dumps(shorter)]) == 0
     assert json.loads((tmp_path / "c" / "check.json").read_text())["settings"]["layout"] == shorter
-    for bad, message in [('{"finish_x": 99}', "--layout (over the open preset)"),
-                         ('{"finish_x": 1}', "finish"), ("[2]", "expected a JSON object")]:  # fmt: skip
+    bad_layouts = [
+        ('{"finish_x": 99}', "--layout (over the open preset)"),
+        ('{"finish_x": 1}', "finish"),
+        ("[2]", "expected a JSON object"),
+    ]
+    for bad, message in bad_layouts:
         with pytest.raises(SystemExit):
             main([*argv, "--layout", bad])
         assert message in capsys.readouterr().err

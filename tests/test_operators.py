@@ -590,6 +590,17 @@ def test_a_near_ideal_pilot_flies_longer_paths_than_the_papers_passage_mean():
             still.append(np.hypot(np.diff(s[:, 0]), np.diff(s[:, 1])).sum())
     assert len(still) >= 8 and np.std(still) < 0.8 < np.std(paths["passage"]), still
     assert 28.3 + 0.8 < np.mean(still) < np.mean(paths["passage"]) - 1.0, still
+    # With the line also 2 m nearer (finish_x 32, as the paper's shared open paths of
+    # 27.7 m, shorter than this world's straight crossing, suggest), the same pilot flies
+    # the paper's passage band.
+    shorter = trial_core("passage", {"physics": {"initial_random": 0.0}}, {"finish_x": 32.0})
+    near = []
+    for seed in range(1, 11):
+        outcome, traj = fly_layout(shorter, SimulatedOperator(OperatorParams(**calm)), seed, 60.0)
+        if outcome == "success":
+            s = traj["states"]
+            near.append(np.hypot(np.diff(s[:, 0]), np.diff(s[:, 1])).sum())
+    assert len(near) >= 8 and abs(np.mean(near) - 28.3) < 0.8, near
 
 
 def test_a_pilot_that_eases_off_while_it_dodges_takes_longer():
