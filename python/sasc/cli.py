@@ -188,13 +188,6 @@ def _cmd_study_sweep(args) -> int:
 
     _check_il(args)
     options = dict(args.option or [])
-    if "population_seed" in options:
-        print(
-            "sasc study sweep: --option population_seed would give every seed the same "
-            "participants; the sweep's --seeds are the population seeds",
-            file=sys.stderr,
-        )
-        return 2
     if args.trial_fn in (None, DEFAULT_TRIAL_FN):
         from sasc.operators.trial import check_trial_options  # noqa: PLC0415
 

@@ -346,7 +346,8 @@ def run_sweep(
         The summary written to ``out_dir/sweep.json`` (also ``sweep.md``).
 
     Raises:
-        InvalidArgumentError: for no seeds, repeated or negative seeds.
+        InvalidArgumentError: for no seeds, repeated or negative seeds, or a
+            ``population_seed`` option.
         ConfigMismatchError: if a seed's directory holds a study with another protocol.
     """
     from sasc.study.protocol import ENVS  # noqa: PLC0415
@@ -356,6 +357,11 @@ def run_sweep(
         raise InvalidArgumentError("seeds must name at least one population seed")
     if len(set(seeds)) != len(seeds) or min(seeds) < 0:
         raise InvalidArgumentError(f"seeds must be distinct non-negative integers, got {seeds}")
+    if "population_seed" in (options or {}):
+        raise InvalidArgumentError(
+            "options: population_seed would give every seed the same participants; the "
+            "sweep's seeds are the population seeds"
+        )
     envs = tuple(ENVS if envs is None else envs)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
