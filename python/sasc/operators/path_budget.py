@@ -33,6 +33,9 @@ EARLY_S = 3.0
 #: Speed (m/s) from which a trial is in its dash: above the population's cruise speeds
 #: (median 1.1 m/s, x (1 + sprint) at the line) and far below a dash's 14-24 m/s.
 DASH_ONSET_SPEED = 6.0
+#: Speed (m/s) below which flight counts as slow (hovering, creeping): where a pilot's
+#: vertical wandering costs path nearly one for one.
+SLOW_SPEED = 1.5
 #: Flaws ``without`` can switch off: the OperatorParams field and its "none" value.
 FLAWS: dict[str, float] = {
     "lapse_rate": 0.0,
@@ -44,6 +47,7 @@ FLAWS: dict[str, float] = {
     "tight_gain": 1.0,
 }
 _PHASES = ("start", "cruise", "dash")
+_COLUMNS = ("path", "progress", "time", "vertical", "slow", *(f"excess/{p}" for p in _PHASES))
 
 
 def trial_budget(states: np.ndarray, t: np.ndarray) -> dict[str, float]:
@@ -54,9 +58,10 @@ def trial_budget(states: np.ndarray, t: np.ndarray) -> dict[str, float]:
         t: (T+1,) times (s).
 
     Returns:
-        ``path``, ``progress`` (net x), ``time`` and ``excess/<phase>``: the phase's
-        path minus its net x progress (signed: ground lost in a phase is excess there,
-        so the excesses sum to ``path - progress``).
+        ``path``, ``progress`` (net x), ``time``, ``vertical`` (the height travelled,
+        up and down), ``slow`` (the share of steps slower than :data:`SLOW_SPEED`) and
+        ``excess/<phase>``: the phase's path minus its net x progress (signed: ground
+        lost in a phase is excess there, so the excesses sum to ``path - progress``).
     """
     d = np.diff(states[:, :2], axis=0)
     seg = np.hypot(d[:, 0], d[:, 1])
@@ -70,6 +75,8 @@ def trial_budget(states: np.ndarray, t: np.ndarray) -> dict[str, float]:
         "path": float(seg.sum()),
         "progress": float(d[:, 0].sum()),
         "time": float(t[-1] - t[0]),
+        "vertical": float(np.abs(d[:, 1]).sum()),
+        "slow": float(np.mean(speed < SLOW_SPEED)),
     }
     for name, m in masks.items():
         out[f"excess/{name}"] = float(seg[m].sum() - d[m, 0].sum())
@@ -95,7 +102,8 @@ def path_budget(
         trials_per_env: Trials per env per participant.
 
     Returns:
-        ``{"successes": k, "path", "progress", "time", "excess/<phase>": mean}``.
+        ``{"successes": k, "path", "progress", "time", "vertical", "slow",
+        "excess/<phase>": mean}``.
     """
     if env not in ENV_IDS:
         raise InvalidArgumentError(f"env must be one of {sorted(ENV_IDS)}, got {env!r}")
@@ -114,7 +122,7 @@ def path_budget(
             if key == env and outcome == "success":
                 rows.append(trial_budget(traj["states"], traj["t"]))
     out: dict[str, Any] = {"successes": len(rows)}
-    for k in ("path", "progress", "time", *(f"excess/{p}" for p in _PHASES)):
+    for k in _COLUMNS:
         out[k] = float(np.mean([r[k] for r in rows])) if rows else None
     return out
 
@@ -152,7 +160,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     runs += [(f"without {w}", (w,)) for w in a.without]
     if len(a.without) > 1:
         runs.append(("without all of those", tuple(a.without)))
-    cols = ("path", "progress", "time", *(f"excess/{p}" for p in _PHASES))
+    cols = _COLUMNS
     print("| flights | successes | " + " | ".join(cols) + " |")
     print("|---|---|" + "---|" * len(cols))
     for label, off in runs:
@@ -166,4 +174,12 @@ if __name__ == "__main__":
     raise SystemExit(main())
 
 
-__all__ = ["DASH_ONSET_SPEED", "EARLY_S", "FLAWS", "main", "path_budget", "trial_budget"]
+__all__ = [
+    "DASH_ONSET_SPEED",
+    "EARLY_S",
+    "FLAWS",
+    "SLOW_SPEED",
+    "main",
+    "path_budget",
+    "trial_budget",
+]
