@@ -33,6 +33,9 @@ def test_trial_budget_splits_the_excess_by_phase_and_sums_to_path_minus_progress
     assert b["excess/dash"] == pytest.approx(0.0, abs=0.1)
     assert b["vertical"] == pytest.approx(3.0, abs=0.05)  # the 1 m climb, 2 bobs of 0.5 m
     assert b["slow"] == pytest.approx(0.5, abs=0.01)  # start and cruise, 10 of 20 s
+    assert b["vertical/start"] == pytest.approx(1.0, abs=0.05)  # the climb
+    assert b["vertical/cruise"] == pytest.approx(2.0, abs=0.05)
+    assert b["vertical/dash"] == pytest.approx(0.0, abs=1e-9)
 
 
 @pytest.mark.slow

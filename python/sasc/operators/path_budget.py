@@ -47,7 +47,15 @@ FLAWS: dict[str, float] = {
     "tight_gain": 1.0,
 }
 _PHASES = ("start", "cruise", "dash")
-_COLUMNS = ("path", "progress", "time", "vertical", "slow", *(f"excess/{p}" for p in _PHASES))
+_COLUMNS = (
+    "path",
+    "progress",
+    "time",
+    "vertical",
+    "slow",
+    *(f"excess/{p}" for p in _PHASES),
+    *(f"vertical/{p}" for p in _PHASES),
+)
 
 
 def trial_budget(states: np.ndarray, t: np.ndarray) -> dict[str, float]:
@@ -61,7 +69,8 @@ def trial_budget(states: np.ndarray, t: np.ndarray) -> dict[str, float]:
         ``path``, ``progress`` (net x), ``time``, ``vertical`` (the height travelled,
         up and down), ``slow`` (the share of steps slower than :data:`SLOW_SPEED`) and
         ``excess/<phase>``: the phase's path minus its net x progress (signed: ground
-        lost in a phase is excess there, so the excesses sum to ``path - progress``).
+        lost in a phase is excess there, so the excesses sum to ``path - progress``),
+        and ``vertical/<phase>``, the phase's share of ``vertical``.
     """
     d = np.diff(states[:, :2], axis=0)
     seg = np.hypot(d[:, 0], d[:, 1])
@@ -80,6 +89,7 @@ def trial_budget(states: np.ndarray, t: np.ndarray) -> dict[str, float]:
     }
     for name, m in masks.items():
         out[f"excess/{name}"] = float(seg[m].sum() - d[m, 0].sum())
+        out[f"vertical/{name}"] = float(np.abs(d[m, 1]).sum())
     return out
 
 
@@ -103,7 +113,7 @@ def path_budget(
 
     Returns:
         ``{"successes": k, "path", "progress", "time", "vertical", "slow",
-        "excess/<phase>": mean}``.
+        "excess/<phase>", "vertical/<phase>": mean}``.
     """
     if env not in ENV_IDS:
         raise InvalidArgumentError(f"env must be one of {sorted(ENV_IDS)}, got {env!r}")
