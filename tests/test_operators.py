@@ -552,7 +552,6 @@ def test_a_near_ideal_pilot_flies_longer_paths_than_the_papers_passage_mean():
     # than the straight line from start to finish, most of it in the first 3 s,
     # recovering from Gymnasium's random initial push. Its mean path is above the paper's
     # passage mean + 1 sd; in the open world it is within the paper's 30.0 +- 2.4 m.
-    from sasc import _sasc
     from sasc.operators.trial import fly_layout, trial_core
 
     calm = {"motor_noise": 0.0, "bang_bang": 0.0, "lapse_rate": 0.0, "overgain": 1.0}
@@ -578,28 +577,26 @@ def test_a_near_ideal_pilot_flies_longer_paths_than_the_papers_passage_mean():
     assert np.mean(paths["open"]) < 30.0 + 2.4, paths["open"]
     excess, early = np.mean(first_3s, axis=0)
     assert 2.0 < excess < 4.5 and early > 0.5 * excess, (excess, early)
+
     # Without the push (initial_random 0) the same pilot's passage paths spread by
     # under the paper's 0.8 m sd (3.1 m with it), 1.4 m over the straight line.
-    calm_start = json.dumps({"physics": {"initial_random": 0.0}})
-    core = _sasc.LanderCore(_sasc.preset_layout("passage"), calm_start)
-    still = []
-    for seed in range(1, 11):
-        outcome, traj = fly_layout(core, SimulatedOperator(OperatorParams(**calm)), seed, 60.0)
-        if outcome == "success":
-            s = traj["states"]
-            still.append(np.hypot(np.diff(s[:, 0]), np.diff(s[:, 1])).sum())
+    def successful_paths(core):
+        paths = []
+        for seed in range(1, 11):
+            outcome, traj = fly_layout(core, SimulatedOperator(OperatorParams(**calm)), seed, 60.0)
+            if outcome == "success":
+                s = traj["states"]
+                paths.append(np.hypot(np.diff(s[:, 0]), np.diff(s[:, 1])).sum())
+        return paths
+
+    no_push = {"physics": {"initial_random": 0.0}}
+    still = successful_paths(trial_core("passage", no_push))
     assert len(still) >= 8 and np.std(still) < 0.8 < np.std(paths["passage"]), still
     assert 28.3 + 0.8 < np.mean(still) < np.mean(paths["passage"]) - 1.0, still
     # With the line also 2 m nearer (finish_x 32, as the paper's shared open paths of
     # 27.7 m, shorter than this world's straight crossing, suggest), the same pilot flies
     # the paper's passage band.
-    shorter = trial_core("passage", {"physics": {"initial_random": 0.0}}, {"finish_x": 32.0})
-    near = []
-    for seed in range(1, 11):
-        outcome, traj = fly_layout(shorter, SimulatedOperator(OperatorParams(**calm)), seed, 60.0)
-        if outcome == "success":
-            s = traj["states"]
-            near.append(np.hypot(np.diff(s[:, 0]), np.diff(s[:, 1])).sum())
+    near = successful_paths(trial_core("passage", no_push, {"finish_x": 32.0}))
     assert len(near) >= 8 and abs(np.mean(near) - 28.3) < 0.8, near
 
 
