@@ -83,10 +83,22 @@ _SIMULATED_ONLY_FLAGS = {
 }
 
 
-def _flags_given(args, flags: dict) -> list[str]:
+def flags_given(args, flags: dict) -> list[str]:
+    """The ``--flag`` names of ``flags`` (dest -> value when not given) that ``args`` sets
+    to something else: what a command refuses rather than drop unread."""
     return [
         "--" + k.replace("_", "-") for k, unset in flags.items() if getattr(args, k, unset) != unset
     ]
+
+
+def _check_trial_options(args, options: dict) -> None:
+    """The default trial function's options, checked (and its world built) up front."""
+    from sasc.study.runner import DEFAULT_TRIAL_FN  # noqa: PLC0415
+
+    if args.trial_fn in (None, DEFAULT_TRIAL_FN):
+        from sasc.operators.trial import check_trial_options  # noqa: PLC0415
+
+        check_trial_options(options, build=True)  # named now, not mid-study
 
 
 def _check_il(args) -> None:
@@ -101,7 +113,7 @@ def _cmd_study_run(args) -> int:
     from sasc.study.runner import OPERATOR_HUMAN  # noqa: PLC0415 - lazy: fast --help
 
     human = getattr(args, "operator", None) == OPERATOR_HUMAN
-    wrong = _flags_given(args, _SIMULATED_ONLY_FLAGS if human else _HUMAN_ONLY_FLAGS)
+    wrong = flags_given(args, _SIMULATED_ONLY_FLAGS if human else _HUMAN_ONLY_FLAGS)
     if wrong:
         other = "simulated participants" if human else "a person's session (--operator human)"
         verb = "is an option" if len(wrong) == 1 else "are options"
@@ -139,10 +151,7 @@ def _cmd_study_run(args) -> int:
     if all(v is None for v in given) and (Path(args.out) / "config.json").exists():
         config = None  # resume the stored study as it was configured
     else:
-        if args.trial_fn in (None, DEFAULT_TRIAL_FN):
-            from sasc.operators.trial import check_trial_options  # noqa: PLC0415
-
-            check_trial_options(options, build=True)  # named now, not mid-study
+        _check_trial_options(args, options)
         config = study_config(
             n_participants=20 if args.participants is None else args.participants,
             trials_per_cell=10 if args.trials is None else args.trials,
@@ -188,10 +197,7 @@ def _cmd_study_sweep(args) -> int:
 
     _check_il(args)
     options = dict(args.option or [])
-    if args.trial_fn in (None, DEFAULT_TRIAL_FN):
-        from sasc.operators.trial import check_trial_options  # noqa: PLC0415
-
-        check_trial_options(options, build=True)
+    _check_trial_options(args, options)
     summary = run_sweep(
         args.out,
         args.seeds,

@@ -167,11 +167,12 @@ def check_il_args(args: argparse.Namespace) -> None:
     Raises:
         InvalidArgumentError: naming the flags.
     """
+    from sasc.cli import flags_given
     from sasc.errors import InvalidArgumentError
 
     defaults = getattr(args, "il_flag_defaults", None) or {}
     if not getattr(args, "with_il", False):
-        given = ["--" + k.replace("_", "-") for k, d in defaults.items() if getattr(args, k) != d]
+        given = flags_given(args, defaults)
         if given:
             raise InvalidArgumentError(f"{', '.join(given)}: only with --with-il")
         return

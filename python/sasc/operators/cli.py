@@ -36,13 +36,12 @@ _FLIGHT_FLAGS = {
 def _fly(args: argparse.Namespace) -> int:
     import math
 
+    from sasc.cli import flags_given
     from sasc.errors import InvalidArgumentError
     from sasc.human.cli import calibrate, fly_once
 
     if args.calibrate:
-        given = [
-            f"--{k.replace('_', '-')}" for k, v in _FLIGHT_FLAGS.items() if getattr(args, k) != v
-        ]
+        given = flags_given(args, _FLIGHT_FLAGS)
         if given:
             raise InvalidArgumentError(
                 f"--calibrate measures the pad and flies nothing: {', '.join(given)} "
