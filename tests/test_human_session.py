@@ -260,4 +260,4 @@ def test_sasc_fly_refuses_flags_it_would_not_use_before_a_window_opens(capsys):
     assert main(["fly", "--calibrate", "--env", "passage", "--shared"]) == 2
     assert "--env, --shared not with it" in capsys.readouterr().err
     assert main(["fly", "--max-time", "0"]) == 2
-    assert "--max-time: expected seconds > 0" in capsys.readouterr().err
+    assert "--max-time: expected finite seconds > 0" in capsys.readouterr().err

@@ -10,6 +10,7 @@ import pytest
 import sasc.envs  # noqa: F401  (registers the ids)
 from sasc.errors import InvalidArgumentError
 from sasc.operators import OperatorParams, SimulatedOperator, fly, make_participant, run_trial
+from sasc.operators.episode import check_time_limit, max_steps
 from sasc.operators.simulated import TRUE_A_MAIN
 from sasc.operators.trial import fly_layout, make_env, trial_core
 from sasc.study.storage import RECORD_COLUMNS, validate_trajectory
@@ -52,6 +53,21 @@ def test_run_trial_times_out_and_rejects_bad_specs():
         run_trial({**spec, "paradigm": "auto"}, None, {})
     with pytest.raises(InvalidArgumentError, match="max_time_s"):
         run_trial(spec, None, {"max_time_s": -1.0})
+
+
+@pytest.mark.parametrize("bad", [0, -1.0, float("nan"), float("inf"), True, "60", None])
+def test_every_time_limit_is_checked_by_one_rule(bad):
+    # check_time_limit is the rule's one home: a trial, the episode loop and the
+    # commands' flags all refuse the same values, naming what they were given as.
+    assert check_time_limit(2) == 2.0 and check_time_limit(np.float32(1.5)) == 1.5
+    with pytest.raises(InvalidArgumentError, match="--time-limit: expected finite seconds > 0"):
+        check_time_limit(bad, "--time-limit")
+    spec = {"participant": 0, "env": "open", "paradigm": "user", "trial": 0, "seed": 1}
+    if bad is not None:  # None is "unset" in a study's options: the default limit
+        with pytest.raises(InvalidArgumentError, match="max_time_s: expected finite seconds"):
+            run_trial(spec, None, {"max_time_s": bad})
+    with pytest.raises(InvalidArgumentError, match="max_time_s: expected finite seconds"):
+        max_steps(bad)
 
 
 def test_core_loop_is_the_same_flight_as_the_gym_env():

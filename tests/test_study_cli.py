@@ -71,7 +71,7 @@ def test_time_limit_sets_a_simulated_studys_trial_limit(tmp_path, capsys):
     assert main([*args, "--time-limit", "1.5", "--option", "max_time_s=2"]) == 2
     assert "differ" in capsys.readouterr().err
     assert main([*args, "--time-limit", "-1"]) == 2
-    assert "--time-limit must be > 0" in capsys.readouterr().err
+    assert "--time-limit: expected finite seconds > 0" in capsys.readouterr().err
 
 
 def test_an_option_the_trial_function_cannot_use_is_refused_before_the_study(tmp_path, capsys):
@@ -85,7 +85,7 @@ def test_an_option_the_trial_function_cannot_use_is_refused_before_the_study(tmp
         (["shared_kwargs=5"], "shared_kwargs: expected a JSON object"),
         (['shared_kwargs={"bogus": 1}'], "shared_kwargs / preset: invalid argument `bogus`"),
         (["preset=paper", 'shared_kwargs={"preset": "default"}'], "differ"),
-        (["max_time_s=NaN"], "max_time_s: expected seconds > 0"),
+        (["max_time_s=NaN"], "max_time_s: expected finite seconds > 0"),
         (["population=nosuch"], "unknown population 'nosuch'"),
     ]
     for options, message in bad:

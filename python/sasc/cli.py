@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
-import math
 import sys
 
 from sasc.errors import SascError
@@ -126,10 +125,12 @@ def _cmd_study_run(args) -> int:
         return run_human_study(args)
     options = dict(args.option or [])
     if args.time_limit is not None:  # the simulated study's trial limit is max_time_s
-        if not (math.isfinite(args.time_limit) and args.time_limit > 0):
-            print(
-                f"sasc study run: --time-limit must be > 0, got {args.time_limit}", file=sys.stderr
-            )
+        from sasc.operators.episode import check_time_limit  # noqa: PLC0415 - fast --help
+
+        try:
+            check_time_limit(args.time_limit, "--time-limit")
+        except SascError as e:
+            print(f"sasc study run: {e}", file=sys.stderr)
             return 2
         if options.get("max_time_s", args.time_limit) != args.time_limit:
             print("sasc study run: --time-limit and --option max_time_s differ", file=sys.stderr)

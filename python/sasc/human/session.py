@@ -36,6 +36,7 @@ from sasc.human.flight import (
     wait_for_input,
 )
 from sasc.human.screens import OUTCOME_TEXT, PARADIGM_NAMES
+from sasc.operators.episode import check_time_limit
 from sasc.operators.human import ABORT_WINDOW
 from sasc.operators.trial_env import WORLD_OPTIONS, check_world, make_env
 from sasc.study.outcomes import ABORTED
@@ -116,8 +117,7 @@ def human_study_config(
             simulated study takes them, so people and simulated participants can fly
             the same world. Any other key is refused: a person's traits are their own.
     """
-    if not (isinstance(max_time_s, (int, float)) and np.isfinite(max_time_s) and max_time_s > 0):
-        raise InvalidArgumentError(f"max_time_s must be finite and > 0, got {max_time_s!r}")
+    check_time_limit(max_time_s)
     if isinstance(training_trials, bool) or not isinstance(training_trials, int):
         raise InvalidArgumentError(f"training_trials must be an int, got {training_trials!r}")
     if training_trials < 0:

@@ -89,7 +89,6 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    import math
 
     from sasc.errors import InvalidArgumentError
     from sasc.imitation.evaluate import evaluate_run
@@ -100,8 +99,10 @@ def _eval(args: argparse.Namespace) -> int:
             "--seed: not with --starts demonstrations (it seeds fresh starts only; the "
             "demonstrations' own reset seeds are used)"
         )
-    if args.max_time is not None and not (math.isfinite(args.max_time) and args.max_time > 0):
-        raise InvalidArgumentError(f"--max-time: expected finite seconds > 0, got {args.max_time}")
+    if args.max_time is not None:
+        from sasc.operators.episode import check_time_limit  # noqa: PLC0415 - fast --help
+
+        check_time_limit(args.max_time, "--max-time")
     out = evaluate_run(
         args.run_dir,
         episodes=args.episodes,

@@ -272,16 +272,13 @@ def time_limit(max_time_s: float | None, options: dict[str, Any] | None = None) 
     Raises:
         InvalidArgumentError: the limit is not finite and > 0.
     """
+    from sasc.operators.episode import check_time_limit
     from sasc.operators.trial import DEFAULT_MAX_TIME_S
 
     # `is None`, not `or`: an explicit 0 is a bad limit to refuse, not "unset".
     if max_time_s is None:
         max_time_s = (options or {}).get("max_time_s")
-    limit = DEFAULT_MAX_TIME_S if max_time_s is None else max_time_s
-    number = isinstance(limit, (int, float, np.integer, np.floating))
-    if isinstance(limit, bool) or not (number and math.isfinite(limit) and limit > 0):
-        raise InvalidArgumentError(f"max_time_s: expected finite seconds > 0, got {limit!r}")
-    return float(limit)
+    return check_time_limit(DEFAULT_MAX_TIME_S if max_time_s is None else max_time_s)
 
 
 def rollout(

@@ -34,7 +34,6 @@ _FLIGHT_FLAGS = {
 
 
 def _fly(args: argparse.Namespace) -> int:
-    import math
 
     from sasc.cli import flags_given
     from sasc.errors import InvalidArgumentError
@@ -48,8 +47,9 @@ def _fly(args: argparse.Namespace) -> int:
                 "not with it (only --gamepad-config)"
             )
         return calibrate(args)
-    if not (math.isfinite(args.max_time) and args.max_time > 0):  # before the window opens
-        raise InvalidArgumentError(f"--max-time: expected seconds > 0, got {args.max_time}")
+    from sasc.operators.episode import check_time_limit  # noqa: PLC0415 - fast --help
+
+    check_time_limit(args.max_time, "--max-time")  # before the window opens
     return fly_once(args)
 
 

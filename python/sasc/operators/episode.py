@@ -42,11 +42,26 @@ from sasc.study.trajectory import MODE_CODES
 _NO_OBSTACLES = np.zeros((0, 5))
 
 
+def check_time_limit(limit: Any, what: str = "max_time_s") -> float:
+    """An episode's time limit (s) as a float: finite seconds > 0.
+
+    The one home of the rule for every command and function that takes a limit
+    (``max_time_s``, ``--time-limit``, ``--max-time``).
+
+    Raises:
+        InvalidArgumentError: ``limit`` is not a real number (a bool is not), not
+            finite, or not > 0; the message names ``what``.
+    """
+    number = isinstance(limit, (int, float, np.integer, np.floating))
+    if isinstance(limit, bool) or not (number and math.isfinite(limit) and limit > 0):
+        raise InvalidArgumentError(f"{what}: expected finite seconds > 0, got {limit!r}")
+    return float(limit)
+
+
 def max_steps(max_time_s: float) -> int:
     """Steps of an episode with time limit ``max_time_s`` (at least one)."""
-    if not (math.isfinite(max_time_s) and max_time_s > 0.0):
-        raise InvalidArgumentError(f"max_time_s must be finite and > 0, got {max_time_s}")
-    return max(1, int(math.ceil(max_time_s / DT - 1e-9)))
+    limit = check_time_limit(max_time_s)
+    return max(1, int(math.ceil(limit / DT - 1e-9)))
 
 
 def core_seed(seed: int) -> int:
@@ -282,6 +297,7 @@ def fly(
 __all__ = [
     "MODE_CODES",
     "TrajectoryRecorder",
+    "check_time_limit",
     "core_seed",
     "fly",
     "fly_layout",

@@ -15,7 +15,6 @@ The parts live in their own modules and are re-exported here: the episode loops
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -25,7 +24,14 @@ from sasc.analysis.metrics import trial_metrics
 from sasc.envs import ENV_IDS
 from sasc.errors import InvalidArgumentError
 from sasc.operators.base import CoreOperator
-from sasc.operators.episode import MODE_CODES, core_seed, fly, fly_layout, max_steps
+from sasc.operators.episode import (
+    MODE_CODES,
+    check_time_limit,
+    core_seed,
+    fly,
+    fly_layout,
+    max_steps,
+)
 from sasc.operators.population import participant_params
 from sasc.operators.simulated import SimulatedOperator
 from sasc.operators.trial_env import (
@@ -70,14 +76,8 @@ def check_trial_options(options: Mapping[str, Any] | None, build: bool = False) 
             f"options: {unknown} not read by the trial function "
             f"(sasc.operators.trial:run_trial); it takes {list(TRIAL_OPTIONS)}"
         )
-    limit = options.get("max_time_s")
-    if limit is not None and not (
-        isinstance(limit, (int, float))
-        and not isinstance(limit, bool)
-        and math.isfinite(limit)
-        and limit > 0
-    ):
-        raise InvalidArgumentError(f"max_time_s: expected seconds > 0, got {limit!r}")
+    if options.get("max_time_s") is not None:
+        check_time_limit(options["max_time_s"])
     check_world(options, build)
     if build:
         participant_params(0, options)
@@ -124,7 +124,11 @@ def run_trial(
     env_key, paradigm = str(get("env")), str(get("paradigm"))
     check_keys(env_key, paradigm)
     seed = int(get("seed", 0))
-    max_time = float(get("max_time_s") or config.get("max_time_s", DEFAULT_MAX_TIME_S))
+    # `is None`, not `or`: a spec's explicit 0 is a bad limit to refuse, not "unset".
+    limit = get("max_time_s")
+    max_time = check_time_limit(
+        config.get("max_time_s", DEFAULT_MAX_TIME_S) if limit is None else limit
+    )
     params = participant_params(participant, config)
     skill = None
     if operator_state is not None:
