@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from sasc.cli import build_parser, main
 
@@ -105,6 +107,16 @@ def test_il_flags_without_with_il_are_refused_and_bad_ones_before_the_study(tmp_
             "--envs", "open", "--no-progress"]  # fmt: skip
     assert main([*base, "--il-epochs", "3", "--il-seed", "4"]) == 2
     assert "--il-seed, --il-epochs: only with --with-il" in capsys.readouterr().err
+    # Every --il-* flag `study run` has (read from its --help) is refused on its own.
+    every = {"--il-episodes": "3", "--il-seed": "1", "--il-epochs": "2", "--il-batch-size": "8",
+             "--il-patience": "2", "--il-lr": "0.1", "--il-val-fraction": "0.3",
+             "--il-head": "joint"}  # fmt: skip
+    with pytest.raises(SystemExit):
+        main(["study", "run", "--help"])
+    assert set(re.findall(r"--il-[a-z-]+", capsys.readouterr().out)) == set(every)
+    for flag, value in every.items():
+        assert main([*base, flag, value]) == 2, flag
+        assert f"{flag}: only with --with-il" in capsys.readouterr().err
     assert main([*base, "--with-il", "--il-epochs", "0"]) == 2
     assert "--il-* options: epochs" in capsys.readouterr().err
     assert main([*base, "--with-il", "--il-episodes", "0"]) == 2

@@ -156,9 +156,8 @@ def add_study_il_options(
     add_train_options(g, prefix="il-")
     # What each --il-* flag is when not given: check_il_args refuses one given without
     # --with-il rather than dropping it.
-    run.set_defaults(
-        il_flag_defaults={a.dest: a.default for a in g._group_actions if a.dest != "with_il"}
-    )
+    dests = ("il_episodes", "il_seed", *(f"il_{d}" for d in (*TRAIN_OPTIONS, "head")))
+    run.set_defaults(il_flag_defaults={d: run.get_default(d) for d in dests})
 
 
 def check_il_args(args: argparse.Namespace) -> None:
