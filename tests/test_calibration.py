@@ -96,6 +96,19 @@ def test_evaluator_caches_draws_and_refuses_reporting_seeds(tmp_path):
     assert ev.n_flown == 2 and len(list(tmp_path.glob("*.json"))) == 2
     again = Evaluator(tmp_path, [1, 2], 2, 1, 30.0)
     assert again.expected(PopulationConfig()) == first and again.n_flown == 0
+    # Fields added later are left out of the key at their neutral value (caches made
+    # before they existed still match); set, they make a key of their own.
+    from dataclasses import replace
+
+    from sasc.operators.population import NEUTRAL_FIELDS
+
+    plain = PopulationConfig().key_dict()
+    assert not set(NEUTRAL_FIELDS) & set(plain)
+    assert plain == {
+        k: v for k, v in PopulationConfig().to_dict().items() if k not in NEUTRAL_FIELDS
+    }
+    tied = replace(PopulationConfig(), flaw_correlation=0.5).key_dict()
+    assert tied["flaw_correlation"] == 0.5 and again._path(tied, 1) != again._path(plain, 1)
     with pytest.raises(ValueError, match="reporting seed"):
         Evaluator(tmp_path, [1, 202], 2, 1)
     with pytest.raises(InvalidArgumentError):

@@ -630,3 +630,33 @@ def test_a_pilot_that_eases_off_while_it_dodges_takes_longer():
         OperatorParams(dodge_speed=1.5)
     with pytest.raises(InvalidArgumentError, match="dodge_speed_range"):
         PopulationConfig(dodge_speed_range=(0.5, 1.2))
+
+
+def test_correlated_flaws_tie_only_the_flaw_traits_to_one_skill_factor():
+    # flaw_correlation: a participant bad at one flaw tends to be bad at the others;
+    # each trait's distribution is kept, no other trait moves, and 0 is today's draw.
+    from dataclasses import fields, replace
+
+    from sasc.operators.population import FLAW_TRAITS
+    from scipy.stats import spearmanr
+
+    def pop(rho):
+        return make_population(300, 3, replace(PopulationConfig(), flaw_correlation=rho))
+
+    base, tied = make_population(300, 3), pop(0.8)
+    assert pop(0.0) == base
+    for f in fields(OperatorParams):
+        same = [getattr(a, f.name) == getattr(b, f.name) for a, b in zip(base, tied, strict=True)]
+        assert all(same) != (f.name in FLAW_TRAITS), f.name
+
+    def mean_rank_correlation(people):
+        m = np.array([[getattr(p, k) for k in FLAW_TRAITS] for p in people])
+        r = spearmanr(m).correlation
+        return r[np.triu_indices(len(FLAW_TRAITS), 1)].mean()
+
+    assert abs(mean_rank_correlation(base)) < 0.1 < 0.7 < mean_rank_correlation(tied)
+    for k in FLAW_TRAITS:  # the same marginal: medians within 15% of each other
+        a, b = (np.median([getattr(p, k) for p in people]) for people in (base, tied))
+        assert abs(b - a) <= 0.15 * abs(a), (k, a, b)
+    with pytest.raises(InvalidArgumentError, match="flaw_correlation"):
+        PopulationConfig(flaw_correlation=1.5)

@@ -389,7 +389,7 @@ class Evaluator:
         """Every seed's :func:`fly_draw` for ``config`` (from the cache where stored)."""
         from sasc.study.storage import atomic_write_bytes  # noqa: PLC0415
 
-        cfg = config.to_dict()
+        cfg = config.key_dict()
         out: dict[int, list] = {}
         todo = []
         for s in self.seeds:

@@ -15,6 +15,7 @@ import numbers
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
+from statistics import NormalDist
 from typing import Any
 
 import numpy as np
@@ -24,7 +25,32 @@ from sasc.operators.simulated import OperatorParams, known_fields
 
 # Config fields drawn into an OperatorParams probability or share, so at most 1
 # (bang_bang_max is capped at 1 when drawn, so it may exceed it).
-_SHARE_FIELDS = ("wait_prob_range", "anticipation_range", "tap_threshold", "dodge_speed_range")
+_SHARE_FIELDS = (
+    "wait_prob_range",
+    "anticipation_range",
+    "tap_threshold",
+    "dodge_speed_range",
+    "flaw_correlation",
+)
+#: The OperatorParams traits ``PopulationConfig.flaw_correlation`` ties to one skill
+#: factor (drawn with ``flaw=True`` in :func:`make_participant`).
+FLAW_TRAITS = (
+    "delay_s",
+    "motor_noise",
+    "overgain",
+    "bang_bang",
+    "lapse_rate",
+    "tight_gain",
+    "height_drift",
+)
+#: Fields added after calibration caches were first written, with the value at which
+#: every participant is drawn as before the field existed. A cache key leaves a field
+#: out at that value (:meth:`PopulationConfig.key_dict`), so older caches still match.
+NEUTRAL_FIELDS: dict[str, Any] = {"dodge_speed_range": [1.0, 1.0], "flaw_correlation": 0.0}
+#: The third entropy word of a participant's skill-factor stream (its traits use
+#: ``(seed, index)``), so the factor moves none of the traits' own random numbers.
+_FACTOR_STREAM = 1
+_NORMAL = NormalDist()
 
 
 @dataclass(frozen=True)
@@ -71,6 +97,12 @@ class PopulationConfig:
         dodge_speed_range: Range of the share of its forward speed it keeps while it
             dodges a moving obstacle (``OperatorParams.dodge_speed``; (1, 1): no easing
             off).
+        flaw_correlation: Share ``rho`` of each flaw trait's variance that comes from
+            one skill factor per participant (delay, motor noise, over-gain, bang-bang,
+            lapse rate, height drift, over-control in a gap: a participant bad at one
+            tends to be bad at the others). Each flaw's standard-normal number ``z``
+            becomes ``sqrt(1 - rho) z + sqrt(rho) f``, through the normal's quantiles for
+            a uniform trait; 0: independent flaws, every trait as before.
         wait_aside: Every participant's ``OperatorParams.wait_aside`` (a waiting pilot
             steps out of the obstacle's way; off in the calibrated population, whose fits
             with it on were not adopted: docs/operators.md, fits 5 and 6).
@@ -112,6 +144,7 @@ class PopulationConfig:
     height_drift_range: tuple[float, float] = (0.172838, 0.672838)
     wait_prob_range: tuple[float, float] = (0.0, 0.4)
     dodge_speed_range: tuple[float, float] = (1.0, 1.0)
+    flaw_correlation: float = 0.0
     wait_aside: bool = False
     internal_model: bool = True
     tap_threshold: float = 0.15
@@ -138,6 +171,12 @@ class PopulationConfig:
     def to_dict(self) -> dict[str, Any]:
         """JSON-able form."""
         return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+
+    def key_dict(self) -> dict[str, Any]:
+        """:meth:`to_dict` without the :data:`NEUTRAL_FIELDS` at their neutral values: what
+        identifies the draws (a calibration cache's key)."""
+        d = self.to_dict()
+        return {k: v for k, v in d.items() if NEUTRAL_FIELDS.get(k, object()) != v}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> PopulationConfig:
@@ -201,21 +240,36 @@ def make_participant(
     c = config or PopulationConfig()
     rng = np.random.default_rng(np.random.SeedSequence((int(seed), int(index))))
 
-    def logn(median: float, logsd: float) -> float:
-        return float(median * math.exp(logsd * rng.standard_normal()))
+    rho = c.flaw_correlation
+    factor = 0.0
+    if rho > 0.0:
+        factor = np.random.default_rng(
+            np.random.SeedSequence((int(seed), int(index), _FACTOR_STREAM))
+        ).standard_normal()
+    keep, share = math.sqrt(1.0 - rho), math.sqrt(rho)
 
-    def uni(r: tuple[float, float]) -> float:
+    def logn(median: float, logsd: float, flaw: bool = False) -> float:
+        z = rng.standard_normal()
+        if flaw and rho > 0.0:
+            z = keep * z + share * factor
+        return float(median * math.exp(logsd * z))
+
+    def uni(r: tuple[float, float], flaw: bool = False) -> float:
+        if flaw and rho > 0.0:
+            u = max(rng.uniform(0.0, 1.0), 1e-12)  # the same one double as below
+            u = _NORMAL.cdf(keep * _NORMAL.inv_cdf(u) + share * factor)
+            return float(r[0] + (r[1] - r[0]) * u)
         return float(rng.uniform(r[0], r[1]))
 
     return OperatorParams(
         participant=int(index),
         seed=int(rng.integers(0, 2**31 - 1)),
-        delay_s=uni(c.delay_range),
+        delay_s=uni(c.delay_range, flaw=True),
         tick_steps=2,
-        motor_noise=logn(c.noise_median, c.noise_logsd),
-        overgain=1.0 + logn(c.overgain_median, c.overgain_logsd),
-        bang_bang=uni((0.0, min(1.0, c.bang_bang_max))),
-        lapse_rate=logn(c.lapse_median, c.lapse_logsd),
+        motor_noise=logn(c.noise_median, c.noise_logsd, flaw=True),
+        overgain=1.0 + logn(c.overgain_median, c.overgain_logsd, flaw=True),
+        bang_bang=uni((0.0, min(1.0, c.bang_bang_max)), flaw=True),
+        lapse_rate=logn(c.lapse_median, c.lapse_logsd, flaw=True),
         lapse_s=uni((0.3, 0.9)),
         stuck_prob=uni((0.2, 0.8)),
         cruise_speed=logn(c.speed_median, c.speed_logsd),
@@ -235,8 +289,8 @@ def make_participant(
         dash_dist=uni(c.dash_dist_range),
         dash_tilt_deg=min(90.0, uni(c.dash_tilt_range)),
         hesitate_s=uni(c.hesitate_range),
-        tight_gain=1.0 + logn(c.tight_gain_median, c.tight_gain_logsd),
-        height_drift=uni(c.height_drift_range),
+        tight_gain=1.0 + logn(c.tight_gain_median, c.tight_gain_logsd, flaw=True),
+        height_drift=uni(c.height_drift_range, flaw=True),
         dodge_speed=uni(c.dodge_speed_range),
         # Not drawn: the same for every participant.
         wait_aside=bool(c.wait_aside),
@@ -342,6 +396,8 @@ def participant_params(participant: int, config: Mapping[str, Any] | None) -> Op
 
 
 __all__ = [
+    "FLAW_TRAITS",
+    "NEUTRAL_FIELDS",
     "POPULATIONS",
     "PopulationConfig",
     "make_participant",
