@@ -29,9 +29,16 @@ def datasets(tmp_path, monkeypatch):
 
 
 def test_cli_writes_a_dataset_that_minari_loads_with_the_recorded_steps(run_dir, datasets, capsys):
-    assert main(["data", "to-minari", str(run_dir), "--dataset-id", "sasc/passage-shared-v0"]) == 0
+    meta = {"--author": "A. Researcher", "--author-email": "a@lab.example",
+            "--code-permalink": "https://example.org/sasc",
+            "--description": "two trials"}  # fmt: skip
+    argv = ["data", "to-minari", str(run_dir), "--dataset-id", "sasc/passage-shared-v0"]
+    assert main([*argv, *(x for kv in meta.items() for x in kv)]) == 0
     assert "episodes" in capsys.readouterr().out
     ds = minari.load_dataset("sasc/passage-shared-v0")
+    for flag, value in meta.items():  # Minari's metadata, as given (authors as a set)
+        assert ds.storage.metadata[flag[2:].replace("-", "_")] in (value, {value}), flag
+    assert ds.storage.metadata["eval_env_spec"] == ds.storage.metadata["env_spec"]
     rows = [r for r in storage.load_trials(run_dir) if r["paradigm"] == "shared"]
     assert ds.total_episodes == len(rows) == 2
     assert ds.spec.env_spec.id == "sasc/LanderPassage-v0"

@@ -151,7 +151,9 @@ def to_minari(
     env: str | None = None,
     paradigm: str | None = "shared",
     author: str | None = None,
+    author_email: str | None = None,
     description: str | None = None,
+    code_permalink: str | None = None,
 ) -> Any:
     """Writes a study run's trials of one env as the Minari dataset ``dataset_id``.
 
@@ -161,7 +163,8 @@ def to_minari(
         env: env key (``"open"``, ``"moving"``, ``"passage"``); default: the
             run's only env (a run with several needs one named).
         paradigm: ``"shared"`` (default), ``"user"``, or None for both.
-        author, description: dataset metadata.
+        author, author_email, description, code_permalink: Minari's dataset metadata
+            (default description: the run, env, paradigm and fields).
 
     Returns:
         The ``minari.MinariDataset`` (under ``$MINARI_DATASETS_PATH`` or ``~/.minari``).
@@ -185,12 +188,16 @@ def to_minari(
         raise InvalidArgumentError(f"paradigm: no {paradigm} trials of {env} in {run_dir}")
     import sasc
 
+    spec = run_env_spec(run_dir, env)
     return minari.create_dataset_from_buffers(
         dataset_id=dataset_id,
         buffer=buffers,
-        env=run_env_spec(run_dir, env),
+        env=spec,
+        eval_env=spec,  # the world it was flown in, said explicitly (Minari's default too)
         algorithm_name=f"sasc study ({paradigm or 'all paradigms'})",
         author=author,
+        author_email=author_email,
+        code_permalink=code_permalink,
         description=description
         or f"sasc study run {run_dir.name}: {len(buffers)} {paradigm or ''} trials of {env}; "
         "actions = applied u; infos u_h, u_a, u, mode, time, outcome_code, obstacles",
