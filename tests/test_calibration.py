@@ -205,6 +205,8 @@ def test_calibration_command_fits_the_knobs_it_is_given(tmp_path, capsys):
     for k in knobs_arg(["wait_prob_range", "margin_range"]):
         lo, hi = getattr(k.set(PopulationConfig(), k.high), k.field)
         assert hi - lo == pytest.approx(2 * k.half_width) and k not in KNOBS
+    (tie,) = knobs_arg(["flaw_correlation"])  # a scalar knob: the field itself
+    assert tie.set(PopulationConfig(), 0.4).flaw_correlation == 0.4 and tie.high < 1.0
     argv = ["--out", str(tmp_path), "--seeds", "4", "--participants", "2", "--trials", "1"]
     argv += ["--workers", "1", "--max-evals", "3", "--no-progress"]
     assert main([*argv, "--knobs", "height_drift_range", "speed_median"]) == 0

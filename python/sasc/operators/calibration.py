@@ -116,8 +116,9 @@ KNOBS: tuple[Knob, ...] = (
 #: Every knob ``--knobs`` may name: the default fit's, the drifting height
 #: misjudgement (``height_drift_range``), how often a pilot waits for a moving obstacle
 #: (``wait_prob_range``), the clearance it wants from obstacles (``margin_range``) and
-#: how much of its speed it keeps while it dodges one (``dodge_speed_range``) (the
-#: calibrated population's fits: docs/operators.md).
+#: how much of its speed it keeps while it dodges one (``dodge_speed_range``) and how
+#: strongly its flaws go together (``flaw_correlation``) (the calibrated population's
+#: fits: docs/operators.md).
 ALL_KNOBS: dict[str, Knob] = {
     k.field: k
     for k in (
@@ -126,6 +127,7 @@ ALL_KNOBS: dict[str, Knob] = {
         Knob("wait_prob_range", 0.0, 0.8, 0.2),
         Knob("margin_range", 0.2, 2.0, 0.4),
         Knob("dodge_speed_range", 0.2, 0.8, 0.2),
+        Knob("flaw_correlation", 0.0, 0.95),
     )
 }
 
