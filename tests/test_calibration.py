@@ -160,7 +160,7 @@ def test_calibration_command_refuses_bad_arguments_before_flying(
     def no_flight(*args, **kwargs):
         raise AssertionError("flew before the arguments were checked")
 
-    monkeypatch.setattr("sasc.operators.calibration.fly_draw", no_flight)
+    monkeypatch.setattr("sasc.operators.calibration.evaluator.fly_draw", no_flight)
     with pytest.raises(SystemExit) as e:
         main(["--out", str(tmp_path), "--workers", "1", *bad])
     assert e.value.code == 2

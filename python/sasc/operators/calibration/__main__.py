@@ -1,0 +1,5 @@
+"""``python -m sasc.operators.calibration``."""
+
+from sasc.operators.calibration.cli import main
+
+raise SystemExit(main())
