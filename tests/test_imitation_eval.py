@@ -8,13 +8,8 @@ import math
 
 import numpy as np
 import pytest
-from sasc.imitation.evaluate import (
-    PATH_SPACING_M,
-    Episode,
-    allocator_violations,
-    path_deviation,
-    summarise,
-)
+from sasc.imitation.evaluate import Episode, summarise
+from sasc.imitation.scores import PATH_SPACING_M, allocator_violations, path_deviation
 
 
 def test_path_deviation_is_distance_to_nearest_demo():

@@ -10,7 +10,8 @@ import sys
 
 import numpy as np
 import pytest
-from sasc.imitation.evaluate import PathIndex, path_deviation, start_seeds
+from sasc.imitation.evaluate import start_seeds
+from sasc.imitation.scores import PathIndex, path_deviation
 
 
 def _exact_deviation(path, demos):
